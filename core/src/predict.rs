@@ -1,0 +1,1 @@
+//! Path prediction (eqs. 14-20) and the SSI metric (eq. 31).

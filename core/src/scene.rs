@@ -1,0 +1,1 @@
+//! Scene motion models and seeded sensor noise.

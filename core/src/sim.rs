@@ -1,0 +1,1 @@
+//! The offline closed-loop simulator.

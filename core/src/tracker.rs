@@ -1,0 +1,1 @@
+//! One control tick (Fig. 8, tracking part).

@@ -1,1 +1,5 @@
-pub fn x() {}
+//! The `pursuit` command's library: everything the binary does, callable from tests.
+
+pub mod plot;
+pub mod predict_cmd;
+pub mod reproduce;

@@ -1,0 +1,1 @@
+//! `pursuit predict`: observed points in (CSV), predicted points out (CSV).

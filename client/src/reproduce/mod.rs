@@ -22,6 +22,7 @@ pub struct Section {
 
 /// Creates `dir` if needed and returns the path of `file` inside it.
 pub fn figure_path(dir: &Path, file: &str) -> anyhow::Result<PathBuf> {
-    std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("cannot create output directory {}: {e}", dir.display()))?;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| anyhow::anyhow!("cannot create output directory {}: {e}", dir.display()))?;
     Ok(dir.join(file))
 }

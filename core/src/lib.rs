@@ -27,6 +27,7 @@ pub mod arm;
 pub mod avoid;
 pub mod control;
 pub mod dls;
+pub mod estimate;
 pub mod filter;
 pub mod geometry;
 pub mod planner;

@@ -5,11 +5,13 @@
 //! (`iteration_period_s`). A tick of length `dt` scales them so that the closed-loop
 //! behaviour in seconds does not depend on the tick rate (see each law).
 
+#[cfg(test)]
+mod closed_loop_tests;
 pub mod common;
 pub mod virtual_controller;
 
 pub use common::CommonParams;
-pub use virtual_controller::{VirtualController, VirtualParams};
+pub use virtual_controller::{VirtualController, VirtualParams, VirtualTerms};
 
 use crate::types::Pose;
 

@@ -131,6 +131,34 @@ mod tests {
     }
 
     #[test]
+    fn flags_parse_with_defaults() {
+        use clap::Parser;
+        #[derive(Debug, Parser)]
+        struct Cli {
+            #[command(flatten)]
+            args: PredictArgs,
+        }
+        let cli = Cli::try_parse_from(["predict", "--input", "p.csv"]).expect("parses");
+        assert_eq!(cli.args.input, PathBuf::from("p.csv"));
+        assert_eq!(
+            (
+                cli.args.horizon,
+                cli.args.mode,
+                cli.args.dx,
+                cli.args.cutoff
+            ),
+            (20, PredictMode::Best, 1.0, 40.0)
+        );
+        let cli = Cli::try_parse_from(["predict", "--input", "p.csv", "--mode", "paper"])
+            .expect("parses");
+        assert_eq!(cli.args.mode, PredictMode::Paper);
+        let e = Cli::try_parse_from(["predict", "--input", "p", "--mode", "kalman"])
+            .expect_err("bad mode");
+        assert!(e.to_string().contains("kalman"));
+        assert!(Cli::try_parse_from(["predict"]).is_err());
+    }
+
+    #[test]
     fn parses_header_blanks_and_whitespace() {
         let p = parse_points("x, y\n\n 1, 2 \n3,4\n\n").expect("parses");
         assert_eq!(p, vec![Point::new(1.0, 2.0), Point::new(3.0, 4.0)]);

@@ -3,3 +3,4 @@
 pub mod plot;
 pub mod predict_cmd;
 pub mod reproduce;
+pub mod scenarios;

@@ -1,1 +1,73 @@
-fn main() {}
+//! `pursuit`: the command users type. See `pursuit --help`.
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use pursuit_client::{predict_cmd, reproduce};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "pursuit",
+    version,
+    about = "Pursuit: catch a moving object among moving obstacles with a planar redundant arm"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Rerun the paper's simulations; print our figures beside the paper's; write SVG figures.
+    Reproduce {
+        /// Which simulation.
+        #[arg(value_enum)]
+        what: reproduce::Which,
+        /// Print one JSON object (keys: the sections run) instead of tables.
+        #[arg(long)]
+        json: bool,
+        /// Write SVG figures into this directory.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
+    /// Predict the path of a body from observed points (CSV `x,y` per line).
+    Predict(predict_cmd::PredictArgs),
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("pursuit: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Reproduce { what, json, out } => {
+            let sections = reproduce::run(what, out.as_deref())?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&reproduce::to_json(&sections))?
+                );
+            } else {
+                for s in &sections {
+                    println!("{}", s.table);
+                    for f in &s.figures {
+                        println!("  figure: {}", f.display());
+                    }
+                    println!();
+                }
+            }
+            Ok(())
+        }
+        Command::Predict(args) => {
+            print!("{}", predict_cmd::execute(&args)?);
+            Ok(())
+        }
+    }
+}

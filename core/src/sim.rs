@@ -1,1 +1,272 @@
-//! The offline closed-loop simulator.
+//! The offline closed-loop simulator: the synthetic algorithm ([`crate::pipeline`])
+//! driving an ideal kinematic arm (each command is reached within its tick) in a
+//! [`Scene`], with seeded noisy observations at their own rate. The same seed gives
+//! the same bytes out.
+//!
+//! Evaluation uses the truth: the true arm (its own link lengths) against the true
+//! object and obstacles.
+
+use crate::arm::{ArmModel, Frames, JointLimits};
+use crate::geometry::segment_point_distance;
+use crate::pipeline::{Guidance, Observation, Phase, PipelineParams, PlanOutcome, ScenePlanner};
+use crate::predict::PredictError;
+use crate::scene::{Noise, Scene};
+use crate::types::*;
+
+/// One closed-loop run.
+#[derive(Debug, Clone)]
+pub struct SimConfig {
+    /// Object and obstacles.
+    pub scene: Scene,
+    /// The real arm's link lengths (moves, evaluated).
+    pub true_arm: ArmModel,
+    /// The controller's model of the arm (Table 2's `l^` for "Jacobian with errors").
+    pub model_arm: ArmModel,
+    /// Joint limits.
+    pub limits: JointLimits,
+    /// Initial joint angles, rad.
+    pub initial: Joints,
+    /// The algorithm's parameters.
+    pub pipeline: PipelineParams,
+    /// Control step, s. Typical: 0.001 (the daemon's 1 kHz).
+    pub dt: f64,
+    /// Run length, s.
+    pub duration_s: f64,
+    /// Observation rate, Hz. Typical: 50.
+    pub observation_rate_hz: f64,
+    /// Position noise per axis, mm (1 sigma).
+    pub noise_mm: f64,
+    /// Attitude noise, rad (1 sigma).
+    pub noise_rad: f64,
+    /// Noise seed.
+    pub seed: u64,
+    /// End the run at the first grasp.
+    pub stop_at_grasp: bool,
+    /// Record a sample every this many ticks (1 = every tick).
+    pub record_every: usize,
+}
+
+/// The state at one recorded instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time, s.
+    pub t: f64,
+    /// Joint angles of the true arm, rad.
+    pub q: Joints,
+    /// True end-effector pose.
+    pub ee: Pose,
+    /// True object pose.
+    pub object: Pose,
+    /// |object - end-effector| in the plane, mm.
+    pub position_error_mm: f64,
+    /// |wrapped attitude error|, rad.
+    pub attitude_error_rad: f64,
+    /// Smallest link-to-obstacle-surface distance now, mm (infinite without obstacles).
+    pub clearance_mm: f64,
+    /// Smallest end-effector-to-obstacle-centre distance now, mm.
+    pub ee_obstacle_mm: f64,
+    /// The controller's phase.
+    pub phase: Phase,
+}
+
+/// What a run showed.
+#[derive(Debug, Clone)]
+pub struct SimResult {
+    /// Recorded samples (every `record_every` ticks, plus the last).
+    pub samples: Vec<Sample>,
+    /// Whether the true end-effector came within the grasp tolerances.
+    pub grasped: bool,
+    /// First time it did, s.
+    pub t_grasp_s: Option<f64>,
+    /// First time the position error fell below 1 mm and stayed there to the end, s.
+    pub t_1mm_s: Option<f64>,
+    /// First time the position error fell below the grasp position tolerance, s
+    /// (attitude not required).
+    pub t_reach_s: Option<f64>,
+    /// The plan followed.
+    pub plan: Option<PlanOutcome>,
+    /// Smallest clearance between any link and any obstacle surface, mm.
+    pub min_clearance_mm: f64,
+    /// Smallest end-effector to obstacle-centre distance, mm.
+    pub min_ee_obstacle_mm: f64,
+    /// Ticks at which a link touched an obstacle (clearance <= 0).
+    pub collision_ticks: usize,
+    /// Predicted paths at planning time (object first, then obstacles).
+    pub predicted_paths: Vec<Vec<Point>>,
+    /// Final position error, mm.
+    pub final_position_error_mm: f64,
+    /// Final attitude error, rad.
+    pub final_attitude_error_rad: f64,
+    /// Ticks run.
+    pub ticks: usize,
+}
+
+impl SimResult {
+    /// Path number of the plan followed (1 = C1).
+    pub fn path_number(&self) -> Option<usize> {
+        self.plan.map(|p| p.choice.path_number())
+    }
+}
+
+/// Smallest distance from any link of the arm at `frames` to any obstacle surface, mm.
+pub fn clearance(frames: &Frames, obstacles: &[Obstacle]) -> f64 {
+    let mut best = f64::INFINITY;
+    for k in 1..=frames.links() {
+        let (a, b) = frames.link(k);
+        for o in obstacles {
+            best = best.min(segment_point_distance(a, b, o.centre) - o.radius);
+        }
+    }
+    best
+}
+
+/// Why a simulation could not run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// The prediction parameters were refused.
+    #[error("prediction: {0}")]
+    Predict(#[from] PredictError),
+    /// A step, duration or rate that is not a positive finite number.
+    #[error("{what} is {value}; it must be finite and > 0")]
+    Timing {
+        /// Which of `dt`, `duration_s`, `observation_rate_hz`.
+        what: &'static str,
+        /// The value given.
+        value: f64,
+    },
+}
+
+/// Runs one simulation.
+pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
+    for (what, value) in [
+        ("dt", cfg.dt),
+        ("duration_s", cfg.duration_s),
+        ("observation_rate_hz", cfg.observation_rate_hz),
+    ] {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(SimError::Timing { what, value });
+        }
+    }
+    let mut guidance = Guidance::new(cfg.pipeline, cfg.model_arm, cfg.limits);
+    let mut planner = ScenePlanner::new(cfg.pipeline)?;
+    let mut noise = Noise::new(cfg.seed);
+    let mut q = cfg.initial;
+    let ticks = (cfg.duration_s / cfg.dt).round() as usize;
+    let obs_period = 1.0 / cfg.observation_rate_hz;
+    let mut next_obs = 0.0;
+    let mut truth = [Obstacle::still(Point::zeros(), 0.0); MAX_OBSTACLES];
+    let record_every = cfg.record_every.max(1);
+    let mut res = SimResult {
+        samples: Vec::with_capacity(ticks / record_every + 2),
+        grasped: false,
+        t_grasp_s: None,
+        t_1mm_s: None,
+        t_reach_s: None,
+        plan: None,
+        min_clearance_mm: f64::INFINITY,
+        min_ee_obstacle_mm: f64::INFINITY,
+        collision_ticks: 0,
+        predicted_paths: Vec::new(),
+        final_position_error_mm: f64::NAN,
+        final_attitude_error_rad: f64::NAN,
+        ticks: 0,
+    };
+    let mut last_above_1mm: Option<f64> = Some(0.0);
+    for tick in 0..=ticks {
+        let t = tick as f64 * cfg.dt;
+        // Observations arrive at their own rate, with noise.
+        if t + 1e-12 >= next_obs {
+            next_obs += obs_period;
+            let mut obs = Observation::empty(t);
+            let obj = cfg.scene.object_pose(t);
+            let dn = noise.point(cfg.noise_mm);
+            obs.object = Some(Pose::new(
+                obj.x + dn.x,
+                obj.y + dn.y,
+                obj.z + noise.gaussian(cfg.noise_rad),
+            ));
+            let n = cfg.scene.obstacles_at(t, &mut truth);
+            for j in 0..n {
+                let dn = noise.point(cfg.noise_mm);
+                obs.obstacles[j] = Obstacle {
+                    centre: truth[j].centre + dn,
+                    radius: truth[j].radius,
+                    velocity: Point::zeros(),
+                };
+            }
+            obs.count = n;
+            guidance.observe(&obs);
+            if cfg.pipeline.prediction {
+                planner.observe(&obs);
+            }
+        }
+        if guidance.wants_plan(t) {
+            let frames = cfg.model_arm.frames(&q);
+            if let Some(plan) = planner.plan(&frames, cfg.model_arm.reach()) {
+                guidance.set_plan(plan);
+                res.predicted_paths = planner.predicted_paths().to_vec();
+            }
+        }
+        let out = guidance.tick(t, &q, cfg.dt);
+
+        // Evaluate the true arm before it moves.
+        let frames = cfg.true_arm.frames(&q);
+        let ee = frames.pose();
+        let obj = cfg.scene.object_pose(t);
+        let n = cfg.scene.obstacles_at(t, &mut truth);
+        let pos_err = (obj.xy() - ee.xy()).norm();
+        let att_err = wrap_angle(obj.z - ee.z).abs();
+        let cl = clearance(&frames, &truth[..n]);
+        let ee_ob = truth[..n]
+            .iter()
+            .map(|o| (o.centre - ee.xy()).norm())
+            .fold(f64::INFINITY, f64::min);
+        res.min_clearance_mm = res.min_clearance_mm.min(cl);
+        res.min_ee_obstacle_mm = res.min_ee_obstacle_mm.min(ee_ob);
+        if cl <= 0.0 {
+            res.collision_ticks += 1;
+        }
+        if pos_err >= 1.0 {
+            last_above_1mm = Some(t);
+        }
+        let grasp = &cfg.pipeline.grasp;
+        if pos_err < grasp.position_mm && res.t_reach_s.is_none() {
+            res.t_reach_s = Some(t);
+        }
+        let grasped_now = pos_err < grasp.position_mm && att_err < grasp.attitude_rad;
+        if grasped_now && !res.grasped {
+            res.grasped = true;
+            res.t_grasp_s = Some(t);
+        }
+        let sample = Sample {
+            t,
+            q,
+            ee,
+            object: obj,
+            position_error_mm: pos_err,
+            attitude_error_rad: att_err,
+            clearance_mm: cl,
+            ee_obstacle_mm: ee_ob,
+            phase: out.phase,
+        };
+        let last = tick == ticks || (cfg.stop_at_grasp && grasped_now);
+        if tick % record_every == 0 || last {
+            res.samples.push(sample);
+        }
+        res.final_position_error_mm = pos_err;
+        res.final_attitude_error_rad = att_err;
+        res.ticks = tick + 1;
+        if last {
+            res.t_1mm_s = match last_above_1mm {
+                Some(ta) if ta >= t => None,
+                Some(ta) => Some(ta + cfg.dt),
+                None => Some(0.0),
+            };
+            break;
+        }
+        // The ideal arm reaches its command within the tick.
+        q = out.command;
+    }
+    res.plan = guidance.plan().copied();
+    Ok(res)
+}

@@ -1,0 +1,195 @@
+//! Planner side of the synthetic algorithm: history, prediction, path choice.
+
+use super::{Observation, PathChoice, PipelineParams, PlanOutcome};
+use crate::arm::Frames;
+use crate::planner::{self, PlanInput};
+use crate::predict::{PredictError, Predictor};
+use crate::types::*;
+
+/// Samples of history kept (at 50 Hz, 20 s).
+pub const HISTORY_CAPACITY: usize = 1024;
+
+/// Observation history and the prediction/planning step. Buffers are allocated
+/// once in [`ScenePlanner::new`]; [`ScenePlanner::plan`] does not allocate.
+#[derive(Debug)]
+pub struct ScenePlanner {
+    params: PipelineParams,
+    predictor: Predictor,
+    t: Vec<f64>,
+    object: Vec<Point>,
+    obstacles: Vec<[Point; MAX_OBSTACLES]>,
+    count: usize,
+    len: usize,
+    head: usize,
+    resampled: Vec<Point>,
+    predicted: Vec<Point>,
+    now_pts: [Point; MAX_OBSTACLES],
+    grasp_pts: [Point; MAX_OBSTACLES],
+    /// Predicted paths of the last plan: object first, then each obstacle.
+    last_paths: Vec<Vec<Point>>,
+}
+
+impl ScenePlanner {
+    /// A planner with empty history; refuses prediction parameters that cannot work.
+    pub fn new(params: PipelineParams) -> Result<Self, PredictError> {
+        let hp = params.history_points.max(3);
+        let pp = params.predicted_points.max(1);
+        Ok(Self {
+            predictor: Predictor::new(params.predict, hp)?,
+            params,
+            t: vec![0.0; HISTORY_CAPACITY],
+            object: vec![Point::zeros(); HISTORY_CAPACITY],
+            obstacles: vec![[Point::zeros(); MAX_OBSTACLES]; HISTORY_CAPACITY],
+            count: 0,
+            len: 0,
+            head: 0,
+            resampled: vec![Point::zeros(); hp],
+            predicted: vec![Point::zeros(); pp],
+            now_pts: [Point::zeros(); MAX_OBSTACLES],
+            grasp_pts: [Point::zeros(); MAX_OBSTACLES],
+            last_paths: (0..=MAX_OBSTACLES)
+                .map(|_| Vec::with_capacity(hp + pp))
+                .collect(),
+        })
+    }
+
+    /// Forgets the history.
+    pub fn clear(&mut self) {
+        self.len = 0;
+        self.head = 0;
+        self.count = 0;
+    }
+
+    /// Samples of history held.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// No history yet.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Records an observation (ignored without an object, or out of order, or when
+    /// the obstacle count changes: the history restarts then).
+    pub fn observe(&mut self, obs: &Observation) {
+        let Some(obj) = obs.object else { return };
+        if self.len > 0 {
+            let last = self.t[(self.head + HISTORY_CAPACITY - 1) % HISTORY_CAPACITY];
+            if obs.t <= last {
+                return;
+            }
+            if obs.count != self.count {
+                self.clear();
+            }
+        }
+        self.count = obs.count;
+        self.t[self.head] = obs.t;
+        self.object[self.head] = obj.xy();
+        for (slot, o) in self.obstacles[self.head].iter_mut().zip(obs.obstacles()) {
+            *slot = o.centre;
+        }
+        self.head = (self.head + 1) % HISTORY_CAPACITY;
+        self.len = (self.len + 1).min(HISTORY_CAPACITY);
+    }
+
+    fn sample(&self, k: usize, body: Option<usize>) -> (f64, Point) {
+        let i = (self.head + HISTORY_CAPACITY - self.len + k) % HISTORY_CAPACITY;
+        let p = match body {
+            None => self.object[i],
+            Some(j) => self.obstacles[i][j],
+        };
+        (self.t[i], p)
+    }
+
+    /// Resamples the last `observe_s` seconds of one body's history at
+    /// `history_points` even times and predicts `predicted_points` further ones.
+    /// Returns the last observed and last predicted points. Falls back to a body
+    /// standing still when prediction fails (too few points, degenerate motion).
+    fn predict_body(&mut self, body: Option<usize>) -> (Point, Point) {
+        let n = self.resampled.len();
+        let (t_last, p_last) = self.sample(self.len - 1, body);
+        let window = self.params.observe_s.max(1e-3);
+        let (t_first, _) = self.sample(0, body);
+        let t0 = (t_last - window).max(t_first);
+        let step = (t_last - t0) / (n as f64 - 1.0);
+        let mut k = 0;
+        for m in 0..n {
+            let tm = t0 + step * m as f64;
+            while k + 1 < self.len - 1 && self.sample(k + 1, body).0 < tm {
+                k += 1;
+            }
+            let (ta, pa) = self.sample(k, body);
+            let (tb, pb) = self.sample((k + 1).min(self.len - 1), body);
+            let f = if tb > ta {
+                ((tm - ta) / (tb - ta)).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            self.resampled[m] = pa + (pb - pa) * f;
+        }
+        let slot = body.map_or(0, |j| j + 1);
+        self.last_paths[slot].clear();
+        let ok = step > 0.0
+            && self
+                .predictor
+                .predict(&self.resampled, &mut self.predicted)
+                .is_ok();
+        if !ok {
+            self.predicted.iter_mut().for_each(|p| *p = p_last);
+        }
+        self.last_paths[slot].extend_from_slice(&self.predicted);
+        (p_last, *self.predicted.last().unwrap_or(&p_last))
+    }
+
+    /// Predicts every body and chooses the path for an arm at `frames` whose
+    /// controller reach is `reach_mm`. `None` with too little history.
+    pub fn plan(&mut self, frames: &Frames, reach_mm: f64) -> Option<PlanOutcome> {
+        if self.len < 3 {
+            return None;
+        }
+        let (t_last, _) = self.sample(self.len - 1, None);
+        let (object_now, grasp_point) = self.predict_body(None);
+        for j in 0..self.count {
+            let (now, at_grasp) = self.predict_body(Some(j));
+            self.now_pts[j] = now;
+            self.grasp_pts[j] = at_grasp;
+        }
+        let input = PlanInput {
+            joints: frames.points(),
+            reach_mm,
+            object_now,
+            grasp_point,
+            obstacles_now: &self.now_pts[..self.count],
+            obstacles_at_grasp: &self.grasp_pts[..self.count],
+        };
+        let (choice, feasible) = match planner::plan(&input, &self.params.planner) {
+            Ok(plan) => match plan.chosen() {
+                Some(c) => (
+                    match c.via {
+                        None => PathChoice::Direct,
+                        Some(obstacle) => PathChoice::Via {
+                            path: c.path.0,
+                            obstacle,
+                        },
+                    },
+                    true,
+                ),
+                None => (PathChoice::Direct, false),
+            },
+            Err(_) => (PathChoice::Direct, false),
+        };
+        Some(PlanOutcome {
+            t: t_last,
+            choice,
+            grasp_point,
+            feasible,
+        })
+    }
+
+    /// The predicted paths of the last [`ScenePlanner::plan`]: index 0 the object,
+    /// `1 + j` obstacle `j`.
+    pub fn predicted_paths(&self) -> &[Vec<Point>] {
+        &self.last_paths[..=self.count]
+    }
+}

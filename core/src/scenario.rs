@@ -1,0 +1,460 @@
+//! Scenario files (TOML): the arm, the scene, the sensor and the algorithm's
+//! parameters of one run. Every key is documented in `config/scenarios/README.md`
+//! and in the files themselves. Unknown keys and out-of-range values are refused
+//! with the key and the reason.
+
+use crate::arm::{ArmModel, JointLimits, joints_from};
+use crate::avoid::EeAvoidance;
+use crate::control::{CommonParams, ControlLaw, VirtualParams};
+use crate::pipeline::PipelineParams;
+use crate::predict::PredictMode;
+use crate::scene::{ObjectModel, ObstacleModel, Scene};
+use crate::sim::SimConfig;
+use crate::types::MAX_OBSTACLES;
+use serde::Deserialize;
+
+/// Why a scenario was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScenarioError {
+    /// Not valid TOML, a wrong type, or an unknown key (the message names it and the line).
+    #[error("{0}")]
+    Parse(String),
+    /// A value out of range.
+    #[error("key `{key}`: {reason}")]
+    Invalid {
+        /// Dotted key path, e.g. `arm.lengths_mm`.
+        key: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+fn invalid(key: impl Into<String>, reason: impl Into<String>) -> ScenarioError {
+    ScenarioError::Invalid {
+        key: key.into(),
+        reason: reason.into(),
+    }
+}
+
+/// A scenario file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short name (`fig12`).
+    pub name: String,
+    /// One line on what it shows.
+    #[serde(default)]
+    pub description: String,
+    /// Run length, s.
+    pub duration_s: f64,
+    /// The arm.
+    pub arm: ArmSection,
+    /// The object.
+    pub object: ObjectModel,
+    /// The obstacles.
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleModel>,
+    /// The sensor.
+    #[serde(default)]
+    pub sensor: SensorSection,
+    /// The controller.
+    #[serde(default)]
+    pub controller: ControllerSection,
+    /// Prediction and path choice.
+    #[serde(default)]
+    pub planner: PlannerSection,
+    /// Grasp tolerances.
+    #[serde(default)]
+    pub grasp: GraspSection,
+}
+
+/// `[arm]`
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmSection {
+    /// True link lengths, mm (3 to 12 links).
+    pub lengths_mm: Vec<f64>,
+    /// The controller's model of the link lengths, mm (default: the true ones).
+    #[serde(default)]
+    pub model_lengths_mm: Option<Vec<f64>>,
+    /// Initial joint angles, rad.
+    pub initial_rad: Vec<f64>,
+    /// Lower joint limit, rad.
+    #[serde(default = "default_jmin")]
+    pub joint_min_rad: f64,
+    /// Upper joint limit, rad.
+    #[serde(default = "default_jmax")]
+    pub joint_max_rad: f64,
+    /// Joint speed limit, rad/s.
+    #[serde(default = "default_vmax")]
+    pub max_velocity_rad_s: f64,
+}
+
+fn default_jmin() -> f64 {
+    -2.9
+}
+fn default_jmax() -> f64 {
+    2.9
+}
+fn default_vmax() -> f64 {
+    2.0
+}
+
+/// `[sensor]`
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorSection {
+    /// Observation rate, Hz.
+    pub rate_hz: f64,
+    /// Position noise per axis (1 sigma), mm.
+    pub noise_mm: f64,
+    /// Attitude noise (1 sigma), rad.
+    pub noise_rad: f64,
+    /// Noise seed.
+    pub seed: u64,
+}
+
+impl Default for SensorSection {
+    fn default() -> Self {
+        Self {
+            rate_hz: 50.0,
+            noise_mm: 0.5,
+            noise_rad: 0.002,
+            seed: 1,
+        }
+    }
+}
+
+/// `[controller]`
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerSection {
+    /// `"virtual"` (eqs. 7-10) or `"common"` (eq. 5).
+    pub law: String,
+    /// Parameter set of the virtual controller: `"table1"` or `"table5"`.
+    pub table: String,
+    /// `mu` per iteration: the common method's gain, or the virtual controller's inner gain.
+    pub mu: Option<f64>,
+    /// The paper's iteration period, s.
+    pub iteration_period_s: f64,
+    /// End-effector avoidance: `"lrcm"`, `"apf"` or `"off"`.
+    pub ee_avoidance: String,
+    /// Null-space avoidance for the arms.
+    pub null_space: bool,
+}
+
+impl Default for ControllerSection {
+    fn default() -> Self {
+        Self {
+            law: "virtual".into(),
+            table: "table5".into(),
+            mu: None,
+            iteration_period_s: 0.01,
+            ee_avoidance: "lrcm".into(),
+            null_space: true,
+        }
+    }
+}
+
+/// `[planner]`
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerSection {
+    /// Observe, predict and plan before tracking.
+    pub prediction: bool,
+    /// Observation phase, s.
+    pub observe_s: f64,
+    /// History points given to the predictor.
+    pub history_points: usize,
+    /// Points predicted (the last is the grasp point).
+    pub predicted_points: usize,
+    /// Prediction mode: `"paper"`, `"signed"` or `"best"`.
+    pub mode: String,
+    /// Eq. 22's safety distance delta, mm.
+    pub delta_mm: f64,
+    /// Leave the via obstacle for the object at this distance from its centre, mm.
+    pub via_release_mm: f64,
+}
+
+impl Default for PlannerSection {
+    fn default() -> Self {
+        let p = PipelineParams::default();
+        Self {
+            prediction: p.prediction,
+            observe_s: p.observe_s,
+            history_points: p.history_points,
+            predicted_points: p.predicted_points,
+            mode: "best".into(),
+            delta_mm: 220.0,
+            via_release_mm: p.via_release_mm,
+        }
+    }
+}
+
+/// `[grasp]`
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GraspSection {
+    /// Position tolerance, mm.
+    pub position_mm: f64,
+    /// Attitude tolerance, rad.
+    pub attitude_rad: f64,
+}
+
+impl Default for GraspSection {
+    fn default() -> Self {
+        Self {
+            position_mm: 2.0,
+            attitude_rad: 0.02,
+        }
+    }
+}
+
+fn check(key: &str, v: f64, lo: f64, hi: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(invalid(key, format!("{v} is outside [{lo}, {hi}]")))
+    }
+}
+
+impl Scenario {
+    /// Parses and validates a scenario from TOML text.
+    pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
+        let s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Checks every value's range.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        check("duration_s", self.duration_s, 0.01, 3600.0)?;
+        let a = &self.arm;
+        ArmModel::new(&a.lengths_mm).map_err(|e| invalid("arm.lengths_mm", e.to_string()))?;
+        if let Some(m) = &a.model_lengths_mm {
+            ArmModel::new(m).map_err(|e| invalid("arm.model_lengths_mm", e.to_string()))?;
+            if m.len() != a.lengths_mm.len() {
+                return Err(invalid(
+                    "arm.model_lengths_mm",
+                    format!(
+                        "has {} links, arm.lengths_mm has {}",
+                        m.len(),
+                        a.lengths_mm.len()
+                    ),
+                ));
+            }
+        }
+        if a.initial_rad.len() != a.lengths_mm.len() {
+            return Err(invalid(
+                "arm.initial_rad",
+                format!(
+                    "has {} angles for {} links",
+                    a.initial_rad.len(),
+                    a.lengths_mm.len()
+                ),
+            ));
+        }
+        for (i, q) in a.initial_rad.iter().enumerate() {
+            if !(q.is_finite() && *q >= a.joint_min_rad && *q <= a.joint_max_rad) {
+                return Err(invalid(
+                    "arm.initial_rad",
+                    format!(
+                        "joint {i} is {q}, outside [{}, {}]",
+                        a.joint_min_rad, a.joint_max_rad
+                    ),
+                ));
+            }
+        }
+        check(
+            "arm.joint_min_rad",
+            a.joint_min_rad,
+            -std::f64::consts::PI,
+            0.0,
+        )?;
+        check(
+            "arm.joint_max_rad",
+            a.joint_max_rad,
+            0.0,
+            std::f64::consts::PI,
+        )?;
+        check("arm.max_velocity_rad_s", a.max_velocity_rad_s, 1e-3, 100.0)?;
+        self.object
+            .motion
+            .validate()
+            .map_err(|e| invalid(format!("object.motion.{}", e.what), e.reason))?;
+        self.object
+            .attitude
+            .validate()
+            .map_err(|e| invalid(format!("object.attitude.{}", e.what), e.reason))?;
+        if self.obstacles.len() > MAX_OBSTACLES {
+            return Err(invalid(
+                "obstacles",
+                format!(
+                    "{} obstacles, at most {MAX_OBSTACLES}",
+                    self.obstacles.len()
+                ),
+            ));
+        }
+        for (i, o) in self.obstacles.iter().enumerate() {
+            check(
+                &format!("obstacles[{i}].radius_mm"),
+                o.radius_mm,
+                0.1,
+                1000.0,
+            )?;
+            o.motion
+                .validate()
+                .map_err(|e| invalid(format!("obstacles[{i}].motion.{}", e.what), e.reason))?;
+        }
+        let s = &self.sensor;
+        check("sensor.rate_hz", s.rate_hz, 1.0, 1000.0)?;
+        check("sensor.noise_mm", s.noise_mm, 0.0, 100.0)?;
+        check("sensor.noise_rad", s.noise_rad, 0.0, 1.0)?;
+        let c = &self.controller;
+        if !matches!(c.law.as_str(), "virtual" | "common") {
+            return Err(invalid(
+                "controller.law",
+                format!("\"{}\" is not one of \"virtual\", \"common\"", c.law),
+            ));
+        }
+        if !matches!(c.table.as_str(), "table1" | "table5") {
+            return Err(invalid(
+                "controller.table",
+                format!("\"{}\" is not one of \"table1\", \"table5\"", c.table),
+            ));
+        }
+        if let Some(mu) = c.mu {
+            check("controller.mu", mu, 1e-6, 1.0)?;
+        }
+        check(
+            "controller.iteration_period_s",
+            c.iteration_period_s,
+            1e-4,
+            1.0,
+        )?;
+        self.ee_avoidance()?;
+        let p = &self.planner;
+        check("planner.observe_s", p.observe_s, 0.1, 60.0)?;
+        if !(5..=512).contains(&p.history_points) {
+            return Err(invalid(
+                "planner.history_points",
+                format!("{} is outside [5, 512]", p.history_points),
+            ));
+        }
+        if !(1..=512).contains(&p.predicted_points) {
+            return Err(invalid(
+                "planner.predicted_points",
+                format!("{} is outside [1, 512]", p.predicted_points),
+            ));
+        }
+        p.mode
+            .parse::<PredictMode>()
+            .map_err(|e| invalid("planner.mode", e.to_string()))?;
+        check("planner.delta_mm", p.delta_mm, 0.0, 10_000.0)?;
+        check("planner.via_release_mm", p.via_release_mm, 0.0, 10_000.0)?;
+        check("grasp.position_mm", self.grasp.position_mm, 1e-3, 100.0)?;
+        check("grasp.attitude_rad", self.grasp.attitude_rad, 1e-5, 1.0)?;
+        Ok(())
+    }
+
+    fn ee_avoidance(&self) -> Result<EeAvoidance, ScenarioError> {
+        match self.controller.ee_avoidance.as_str() {
+            "lrcm" => Ok(EeAvoidance::Lrcm),
+            "apf" => Ok(EeAvoidance::Apf),
+            "off" => Ok(EeAvoidance::Off),
+            other => Err(invalid(
+                "controller.ee_avoidance",
+                format!("\"{other}\" is not one of \"lrcm\", \"apf\", \"off\""),
+            )),
+        }
+    }
+
+    /// The scene.
+    pub fn scene(&self) -> Scene {
+        Scene {
+            object: self.object.clone(),
+            obstacles: self.obstacles.clone(),
+        }
+    }
+
+    /// The control law.
+    pub fn law(&self) -> ControlLaw {
+        let c = &self.controller;
+        if c.law == "common" {
+            ControlLaw::Common(CommonParams {
+                mu: c.mu.unwrap_or(0.048),
+                iteration_period_s: c.iteration_period_s,
+            })
+        } else {
+            let base = if c.table == "table1" {
+                VirtualParams::table1()
+            } else {
+                VirtualParams::table5()
+            };
+            ControlLaw::Virtual(VirtualParams {
+                mu: c.mu.unwrap_or(base.mu),
+                iteration_period_s: c.iteration_period_s,
+                ..base
+            })
+        }
+    }
+
+    /// The algorithm's parameters.
+    pub fn pipeline(&self) -> Result<PipelineParams, ScenarioError> {
+        let mut p = PipelineParams::default();
+        p.tracker.law = self.law();
+        p.tracker.ee_avoidance = self.ee_avoidance()?;
+        p.tracker.null_space = self.controller.null_space;
+        p.prediction = self.planner.prediction;
+        p.observe_s = self.planner.observe_s;
+        p.history_points = self.planner.history_points;
+        p.predicted_points = self.planner.predicted_points;
+        p.predict.mode = self
+            .planner
+            .mode
+            .parse()
+            .map_err(|e: crate::predict::UnknownMode| invalid("planner.mode", e.to_string()))?;
+        p.planner.delta_mm = self.planner.delta_mm;
+        p.via_release_mm = self.planner.via_release_mm;
+        p.grasp.position_mm = self.grasp.position_mm;
+        p.grasp.attitude_rad = self.grasp.attitude_rad;
+        Ok(p)
+    }
+
+    /// A closed-loop simulation of this scenario at step `dt` s.
+    pub fn sim_config(&self, dt: f64) -> Result<SimConfig, ScenarioError> {
+        let a = &self.arm;
+        let true_arm =
+            ArmModel::new(&a.lengths_mm).map_err(|e| invalid("arm.lengths_mm", e.to_string()))?;
+        let model_arm = match &a.model_lengths_mm {
+            Some(m) => {
+                ArmModel::new(m).map_err(|e| invalid("arm.model_lengths_mm", e.to_string()))?
+            }
+            None => true_arm,
+        };
+        let limits = JointLimits::uniform(
+            true_arm.joints(),
+            a.joint_min_rad,
+            a.joint_max_rad,
+            a.max_velocity_rad_s,
+        )
+        .map_err(|e| invalid("arm.joint_min_rad", e.to_string()))?;
+        Ok(SimConfig {
+            scene: self.scene(),
+            true_arm,
+            model_arm,
+            limits,
+            initial: joints_from(&a.initial_rad)
+                .map_err(|e| invalid("arm.initial_rad", e.to_string()))?,
+            pipeline: self.pipeline()?,
+            dt,
+            duration_s: self.duration_s,
+            observation_rate_hz: self.sensor.rate_hz,
+            noise_mm: self.sensor.noise_mm,
+            noise_rad: self.sensor.noise_rad,
+            seed: self.sensor.seed,
+            stop_at_grasp: false,
+            record_every: 10,
+        })
+    }
+}

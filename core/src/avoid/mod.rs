@@ -1,10 +1,24 @@
 //! Obstacle avoidance: LRCM for the end-effector (eqs. 23-28), the null space of
 //! the DLS solution for the arms (eqs. 29-30), and the artificial potential field
 //! baseline (eq. 32). Distances are to obstacle centres, mm.
+//!
+//! How a tick uses them (units):
+//! - [`lrcm::deflect`] takes and returns an end-effector step, mm per tick (only its
+//!   x and y; the attitude step is untouched).
+//! - [`apf::repulsion`] returns a velocity, mm/s: the caller adds
+//!   `repulsion(..) * dt` to the x, y of the step.
+//! - [`nullspace::gradient`] returns a joint velocity, rad/s: the caller adds
+//!   `dls.project_null(&(gradient(..) * dt))` to `dls.solve(&dx)`.
+//!
+//! All three allocate nothing and return finite numbers for finite inputs (also
+//! for `d = 0`, coincident points and zero steps; see each function).
 
 pub mod apf;
 pub mod lrcm;
 pub mod nullspace;
+
+#[cfg(test)]
+mod fig10;
 
 /// How the end-effector avoids obstacles near it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -18,6 +32,20 @@ pub enum EeAvoidance {
     Off,
 }
 
+/// Which way LRCM goes round an obstacle (the sign `(-1)^tau` of eq. 23).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LrcmSide {
+    /// Eq. 25 with `u = A - O_6`, `w = B - O_6`: `tau = 1` (clockwise, to the right
+    /// of the step) when `(u x w)_z >= 0`, i.e. the obstacle is on the left of the
+    /// line to the target (or on it): always away from the obstacle, the shorter
+    /// way round.
+    #[default]
+    Shorter,
+    /// Eq. 24 literally: `tau = 1` when `x_A - x_{O_6} > 0`. Only fits the paper's
+    /// layout (world x-axis); kept for comparison.
+    Paper,
+}
+
 /// Parameters shared by the avoidance methods (Table 4 by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AvoidParams {
@@ -25,15 +53,36 @@ pub struct AvoidParams {
     pub r_safe: f64,
     /// Minimum distance between an obstacle centre and the arm, mm. Table 4: 30.
     pub d_min: f64,
-    /// LRCM scale factor `K_B`. Table 4: 5.
+    /// LRCM scale factor `K_B`, dimensionless. Table 4: 5.
     pub k_b: f64,
-    /// Upper bound on the LRCM sideways step as a multiple of the forward step
-    /// (eq. 23 reaches `4 K_B` at `d_min`). Typical: 4.
+    /// Upper bound on the LRCM sideways step `|dy_B|` as a multiple of the forward
+    /// step `dx_B`, dimensionless (eq. 23 alone reaches `4 K_B = 20` at `d_min`).
+    /// Typical: 4 (the step turns by at most atan 4 = 76 deg and grows at most
+    /// sqrt(17) = 4.1 times).
     pub lrcm_max_ratio: f64,
-    /// Null-space gain `k_j` of eq. 29, rad per (mm of gradient) per second. Typical: see `nullspace`.
+    /// Which way LRCM goes round. Typical: [`LrcmSide::Shorter`].
+    pub lrcm_side: LrcmSide,
+    /// LRCM deflects only for an obstacle lying between the end-effector and the
+    /// target along the line `O_6 A` (its projection on `u = A - O_6` is in
+    /// `(0, |u|)`); an obstacle behind the end-effector or beyond the target is not
+    /// on the way and the step is left alone (except for the push-out inside
+    /// `d_min`). `false` deflects for any obstacle inside `r_safe`, as the paper's
+    /// text literally reads. Typical: true.
+    pub lrcm_ahead_only: bool,
+    /// Null-space gain `k_j` of eq. 29, (rad/s) per mm: [`nullspace::gradient`]
+    /// returns `sum_j k(d_j) k_j J_c^T n_j` in rad/s, and `J_c^T n_j` is in mm (the
+    /// lever arms). Typical: 1e-2 (on the paper's arm an obstacle 35 mm beside any
+    /// of links 1-5 is pushed to 40-60 mm in 1 s at under 0.6 rad/s, the
+    /// end-effector holding within 0.01 mm; most of `J_c^T n` lies in the row
+    /// space of `J` and is removed by the projection).
     pub null_gain: f64,
-    /// Potential-field gain `k_r` (eq. 32), mm^3 * (mm/s). Table 4: 1e7.
+    /// Potential-field gain `k_r` (eq. 32), mm^3 * (mm/s): the force is read as a
+    /// velocity in mm/s (30 mm/s at 50 mm, 231 mm/s at `d_min` = 30 mm,
+    /// 937 mm/s at 20 mm). Table 4: 1e7.
     pub k_r: f64,
+    /// Cap on the magnitude of the potential-field velocity, mm/s (ours, not the
+    /// paper's: eq. 32 grows as `1/d^3`). Typical: 2000.
+    pub apf_max_speed: f64,
 }
 
 impl Default for AvoidParams {
@@ -43,8 +92,35 @@ impl Default for AvoidParams {
             d_min: 30.0,
             k_b: 5.0,
             lrcm_max_ratio: 4.0,
-            null_gain: 0.0,
+            lrcm_side: LrcmSide::Shorter,
+            lrcm_ahead_only: true,
+            null_gain: 1e-2,
             k_r: 1e7,
+            apf_max_speed: 2000.0,
         }
     }
+}
+
+/// The bracket shared by eqs. 23 and 30: `cos(pi (d - d_min) / (R_safe - d_min)) + 1`
+/// with the ratio clamped to `[0, 1]`, so 2 at and inside `d_min`, 0 at and beyond
+/// `r_safe`, a smooth cosine between. A degenerate band (`r_safe <= d_min`) gives a
+/// step: 2 for `d <= d_min`, else 0. Non-finite `d` gives 0.
+pub(crate) fn cos_ramp(d: f64, d_min: f64, r_safe: f64) -> f64 {
+    if d.is_nan() || d >= r_safe {
+        return 0.0;
+    }
+    if d <= d_min {
+        return 2.0;
+    }
+    let band = r_safe - d_min;
+    if band.is_nan() || band <= 0.0 {
+        return 0.0;
+    }
+    let r = ((d - d_min) / band).clamp(0.0, 1.0);
+    (std::f64::consts::PI * r).cos() + 1.0
+}
+
+/// `(a x b)_z` of two plane vectors.
+pub(crate) fn cross(a: crate::types::Point, b: crate::types::Point) -> f64 {
+    a.x * b.y - a.y * b.x
 }

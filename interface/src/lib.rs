@@ -1,0 +1,79 @@
+//! # pursuit-interface
+//!
+//! The shared-memory contract between the Pursuit daemon, a plant (the arm), a scene
+//! (object and obstacle sensing) and clients: `#[repr(C)]` message types, their
+//! iceoryx2 service names, the protocol version, and validation of every incoming
+//! message. `docs/interface.md` specifies the same byte by byte for plants written in
+//! other languages.
+//!
+//! | module | direction | message | service |
+//! |---|---|---|---|
+//! | [`plant_to_daemon`] | plant → daemon | [`JointState`] (544 B) | `{prefix}/joint_state` |
+//! | [`daemon_to_plant`] | daemon → plant | [`JointCommand`] (224 B) | `{prefix}/joint_command` |
+//! | [`scene_to_daemon`] | scene → daemon | [`Observation`] (1080 B) | `{prefix}/observation` |
+//! | [`scene_to_client`] | scene → client | [`GroundTruth`] (1696 B) | `{prefix}/ground_truth` |
+//! | [`daemon_to_client`] | daemon → client | [`DaemonStatus`] (680 B) | `{prefix}/status` |
+//! | [`client_to_daemon`] | client → daemon | [`ControlRequest`] (32 B) | `{prefix}/control` |
+//!
+//! Every message starts with a [`Header`]. Messages hold only integers, floats and
+//! fixed arrays of them (no `bool`, no Rust enum), so every bit pattern a peer writes
+//! is a valid value and validation can refuse it safely.
+//!
+//! Receiving: [`transport::LatestSubscriber::latest`] → `validate(now_ns, ..)` →
+//! [`SequenceTracker::accept`]; count a refusal with [`Rejection::reason`].
+//!
+//! Units: mm, rad, s; time stamps are `CLOCK_MONOTONIC` nanoseconds.
+
+pub mod client_to_daemon;
+pub mod daemon_to_client;
+pub mod daemon_to_plant;
+pub mod header;
+pub mod names;
+pub mod plant_to_daemon;
+pub mod reject;
+pub mod scene_to_client;
+pub mod scene_to_daemon;
+pub mod sequence;
+pub mod transport;
+pub mod validate;
+mod wire;
+
+pub use client_to_daemon::{ControlCommand, ControlRequest};
+pub use daemon_to_client::{DaemonStatus, LatencyMetric, LatencySummary, Phase};
+pub use daemon_to_plant::{JointCommand, ValidJointCommand};
+pub use header::Header;
+pub use names::{DEFAULT_PREFIX, PrefixError, ServiceNames, Topic};
+pub use plant_to_daemon::{CommandEcho, JointLimit, JointState, ValidJointState};
+pub use reject::{RejectReason, Rejection};
+pub use scene_to_client::{Evaluation, GroundTruth, TrueObstacle};
+pub use scene_to_daemon::{Observation, ObservedObstacle, ValidObservation, ValidObstacle};
+pub use sequence::{SequenceStep, SequenceTracker};
+pub use transport::{
+    InterfaceError, LatestPublisher, LatestSubscriber, Received, iceoryx2_config, open_node,
+    open_service, publisher, subscriber,
+};
+pub use validate::ValidationParams;
+
+/// Wire protocol version; every header carries it and receivers refuse any other.
+/// Any change of a message layout, meaning or type name increments it.
+pub const PROTOCOL_VERSION: u32 = 1;
+/// Joint slots in `JointState` and `JointCommand`.
+pub const MAX_JOINTS: usize = 12;
+/// Obstacle slots in `Observation` and `GroundTruth`.
+pub const MAX_OBSERVED_OBSTACLES: usize = 32;
+
+/// What every message type offers.
+pub trait Message:
+    iceoryx2::prelude::ZeroCopySend + Copy + core::fmt::Debug + Send + 'static
+{
+    /// The topic it travels on.
+    const TOPIC: Topic;
+    /// `size_of::<Self>()`, as documented.
+    const SIZE: usize;
+    /// Its header.
+    fn header(&self) -> &Header;
+    /// Decodes `bytes` (exactly [`Self::SIZE`] of them, native byte order) field by
+    /// field at the documented offsets; `None` for another length. Safe for any
+    /// content; the result is not validated.
+    fn from_bytes(bytes: &[u8]) -> Option<Self>;
+}

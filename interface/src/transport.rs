@@ -1,0 +1,315 @@
+//! Opening nodes, services and latest-value ports with the contract's settings.
+//!
+//! Quality of service for every topic (IPC-NOTES.md): `history_size(1)` (a late
+//! subscriber gets the last sample), `subscriber_max_buffer_size(1)` and
+//! `enable_safe_overflow(true)` (a new sample replaces an unread one), subscriber
+//! `buffer_size(1)`. Readers drain `receive()` and keep the last sample
+//! ([`LatestSubscriber::latest`]). Nodes are built with
+//! `SignalHandlingMode::Disabled`, so iceoryx2 never replaces the application's
+//! Ctrl-C handling.
+//!
+//! Ports of `ipc::Service` are `!Send`: create them on the thread that uses them.
+
+use std::path::{Path, PathBuf};
+
+use iceoryx2::config::ConfigCreationError;
+use iceoryx2::node::NodeCreationFailure;
+use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
+use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
+use iceoryx2::port::{ReceiveError, SendError};
+use iceoryx2::prelude::*;
+use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+
+use crate::Message;
+use crate::names::{ServiceNames, Topic};
+
+/// History a late subscriber receives, samples.
+pub const HISTORY_SIZE: usize = 1;
+/// Samples a subscriber buffers; with safe overflow the newest replaces the oldest.
+pub const SUBSCRIBER_BUFFER_SIZE: usize = 1;
+
+/// A failure to set up or use the shared-memory contract. Every variant names what it
+/// was about (file, node, service or topic) and carries iceoryx2's error.
+#[derive(Debug, thiserror::Error)]
+pub enum InterfaceError {
+    /// The iceoryx2 config file could not be loaded.
+    #[error("iceoryx2 config {path}: {source}")]
+    ConfigFile {
+        /// The file.
+        path: PathBuf,
+        /// iceoryx2's error.
+        source: ConfigCreationError,
+    },
+    /// A path or name is not acceptable to iceoryx2 (too long, bad characters, not
+    /// UTF-8).
+    #[error("{what} {value:?} is not valid for iceoryx2: {reason}")]
+    InvalidName {
+        /// What it is ("config file path", "node name", "iceoryx2 prefix").
+        what: &'static str,
+        /// The value.
+        value: String,
+        /// Why.
+        reason: String,
+    },
+    /// The node could not be created.
+    #[error("node {name:?}: {source}")]
+    Node {
+        /// Node name.
+        name: String,
+        /// iceoryx2's error.
+        source: NodeCreationFailure,
+    },
+    /// The service could not be opened or created (for instance `IncompatibleTypes`
+    /// when a peer's message type name, size or alignment differs).
+    #[error("service {service:?}: {source}")]
+    Service {
+        /// Full service name.
+        service: String,
+        /// iceoryx2's error.
+        source: PublishSubscribeOpenOrCreateError,
+    },
+    /// The publisher could not be created.
+    #[error("publisher on {service:?}: {source}")]
+    Publisher {
+        /// Full service name.
+        service: String,
+        /// iceoryx2's error.
+        source: PublisherCreateError,
+    },
+    /// The subscriber could not be created.
+    #[error("subscriber on {service:?}: {source}")]
+    Subscriber {
+        /// Full service name.
+        service: String,
+        /// iceoryx2's error.
+        source: SubscriberCreateError,
+    },
+    /// Sending failed. Carries the topic, not the full name, so the per-tick path
+    /// allocates nothing even on error.
+    #[error("send on {topic}: {source}")]
+    Send {
+        /// The topic.
+        topic: Topic,
+        /// iceoryx2's error.
+        source: SendError,
+    },
+    /// Receiving failed.
+    #[error("receive on {topic}: {source}")]
+    Receive {
+        /// The topic.
+        topic: Topic,
+        /// iceoryx2's error.
+        source: ReceiveError,
+    },
+}
+
+fn invalid(what: &'static str, value: &str, reason: impl core::fmt::Debug) -> InterfaceError {
+    InterfaceError::InvalidName {
+        what,
+        value: value.to_owned(),
+        reason: format!("{reason:?}"),
+    }
+}
+
+/// The iceoryx2 configuration for `names`: loaded from `file` (normally
+/// `config/iceoryx2.toml`) when given, iceoryx2's defaults otherwise, and in both
+/// cases `global.prefix` set to `{prefix}_` so that each prefix has its own shared
+/// memory. Passing the result to [`open_node`] also silences iceoryx2's "no config
+/// file was loaded" warning.
+pub fn iceoryx2_config(
+    names: &ServiceNames,
+    file: Option<&Path>,
+) -> Result<Config, InterfaceError> {
+    let mut config = match file {
+        None => Config::default(),
+        Some(path) => {
+            let text = path
+                .to_str()
+                .ok_or_else(|| invalid("config file path", &path.to_string_lossy(), "not UTF-8"))?;
+            let fp =
+                FilePath::new(text.as_bytes()).map_err(|e| invalid("config file path", text, e))?;
+            Config::from_file(&fp).map_err(|source| InterfaceError::ConfigFile {
+                path: path.to_path_buf(),
+                source,
+            })?
+        }
+    };
+    let prefix = names.iceoryx2_prefix();
+    config.global.prefix =
+        FileName::new(prefix.as_bytes()).map_err(|e| invalid("iceoryx2 prefix", &prefix, e))?;
+    Ok(config)
+}
+
+/// A node named `name` with `config` and `SignalHandlingMode::Disabled`.
+pub fn open_node<S: Service>(config: &Config, name: &str) -> Result<Node<S>, InterfaceError> {
+    let node_name = NodeName::new(name).map_err(|e| invalid("node name", name, e))?;
+    NodeBuilder::new()
+        .name(&node_name)
+        .config(config)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<S>()
+        .map_err(|source| InterfaceError::Node {
+            name: name.to_owned(),
+            source,
+        })
+}
+
+/// Opens (or creates) the service of `T::TOPIC` with the latest-value settings.
+pub fn open_service<S: Service, T: Message>(
+    node: &Node<S>,
+    names: &ServiceNames,
+) -> Result<PortFactory<S, T, ()>, InterfaceError> {
+    let name = names.get(T::TOPIC);
+    node.service_builder(name)
+        .publish_subscribe::<T>()
+        .history_size(HISTORY_SIZE)
+        .subscriber_max_buffer_size(SUBSCRIBER_BUFFER_SIZE)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|source| InterfaceError::Service {
+            service: name.as_str().to_owned(),
+            source,
+        })
+}
+
+/// A publisher of one message type.
+#[derive(Debug)]
+pub struct LatestPublisher<S: Service, T: Message> {
+    publisher: Publisher<S, T, ()>,
+}
+
+impl<S: Service, T: Message> LatestPublisher<S, T> {
+    /// Copies `message` into shared memory and delivers it; returns the number of
+    /// subscribers reached. Allocation-free.
+    pub fn send(&self, message: &T) -> Result<usize, InterfaceError> {
+        self.publisher
+            .send_copy(*message)
+            .map_err(|source| InterfaceError::Send {
+                topic: T::TOPIC,
+                source,
+            })
+    }
+
+    /// The underlying iceoryx2 publisher (for `loan_uninit` and friends).
+    pub fn inner(&self) -> &Publisher<S, T, ()> {
+        &self.publisher
+    }
+}
+
+/// A publisher on `T::TOPIC`, opening or creating the service.
+pub fn publisher<S: Service, T: Message>(
+    node: &Node<S>,
+    names: &ServiceNames,
+) -> Result<LatestPublisher<S, T>, InterfaceError> {
+    let service = open_service::<S, T>(node, names)?;
+    let publisher =
+        service
+            .publisher_builder()
+            .create()
+            .map_err(|source| InterfaceError::Publisher {
+                service: names.get(T::TOPIC).as_str().to_owned(),
+                source,
+            })?;
+    Ok(LatestPublisher { publisher })
+}
+
+/// The newest sample of a drain, copied out of shared memory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Received<T> {
+    /// The newest message.
+    pub message: T,
+    /// Older samples drained and dropped in the same call (0 when the reader keeps up).
+    pub superseded: usize,
+}
+
+/// A latest-value subscriber of one message type.
+#[derive(Debug)]
+pub struct LatestSubscriber<S: Service, T: Message> {
+    subscriber: Subscriber<S, T, ()>,
+}
+
+impl<S: Service, T: Message> LatestSubscriber<S, T> {
+    /// Drains every pending sample and returns a copy of the newest, or `None` when
+    /// nothing new arrived. Never blocks, allocation-free. The message is not yet
+    /// validated.
+    pub fn latest(&self) -> Result<Option<Received<T>>, InterfaceError> {
+        let mut newest: Option<Received<T>> = None;
+        loop {
+            match self.subscriber.receive() {
+                Ok(Some(sample)) => {
+                    newest = Some(Received {
+                        message: *sample.payload(),
+                        superseded: newest.map_or(0, |r| r.superseded + 1),
+                    });
+                }
+                Ok(None) => return Ok(newest),
+                Err(source) => {
+                    return Err(InterfaceError::Receive {
+                        topic: T::TOPIC,
+                        source,
+                    });
+                }
+            }
+        }
+    }
+
+    /// The underlying iceoryx2 subscriber.
+    pub fn inner(&self) -> &Subscriber<S, T, ()> {
+        &self.subscriber
+    }
+}
+
+/// A latest-value subscriber on `T::TOPIC`, opening or creating the service.
+pub fn subscriber<S: Service, T: Message>(
+    node: &Node<S>,
+    names: &ServiceNames,
+) -> Result<LatestSubscriber<S, T>, InterfaceError> {
+    let service = open_service::<S, T>(node, names)?;
+    let subscriber = service
+        .subscriber_builder()
+        .buffer_size(SUBSCRIBER_BUFFER_SIZE)
+        .create()
+        .map_err(|source| InterfaceError::Subscriber {
+            service: names.get(T::TOPIC).as_str().to_owned(),
+            source,
+        })?;
+    Ok(LatestSubscriber { subscriber })
+}
+
+/// Suffix of the one file iceoryx2 0.10 keeps per `global.prefix` after every node is
+/// gone: the persistent "global management segment" (a node counter), named
+/// `/dev/shm/{iceoryx2 prefix}{hash}_node.{major}_{minor}_{patch}.global_mgmt`.
+pub const GLOBAL_MGMT_SUFFIX: &str = ".global_mgmt";
+
+/// The names of the files in `/dev/shm` that belong to `names`' iceoryx2 prefix.
+/// An empty list when `/dev/shm` cannot be read (not Linux).
+pub fn shm_files(names: &ServiceNames) -> Vec<String> {
+    let prefix = names.iceoryx2_prefix();
+    let Ok(dir) = std::fs::read_dir("/dev/shm") else {
+        return Vec::new();
+    };
+    dir.filter_map(Result::ok)
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(&prefix))
+        .collect()
+}
+
+/// Removes every `/dev/shm` file of `names`' iceoryx2 prefix and returns their names.
+///
+/// For tests and for tidying up after a crash: only call it when no process uses this
+/// prefix any more, since it pulls shared memory from under live ports. A normal
+/// shutdown (every port and node dropped) leaves only the global management segment
+/// (see [`GLOBAL_MGMT_SUFFIX`]); a SIGKILLed process leaves its services too, which
+/// `Node::try_cleanup_dead_nodes` reclaims while the prefix is still in use.
+pub fn remove_shm_files(names: &ServiceNames) -> std::io::Result<Vec<String>> {
+    let files = shm_files(names);
+    for f in &files {
+        match std::fs::remove_file(Path::new("/dev/shm").join(f)) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(files)
+}

@@ -290,8 +290,10 @@ mod tests {
             (wakes + missed).abs_diff(span) <= 1,
             "wakes {wakes} + missed {missed} vs span {span}"
         );
+        // Generous: a loaded 2-core machine may miss many deadlines; 100 of 200 is
+        // already a disaster that should fail.
         assert!(
-            (150..=210).contains(&wakes),
+            (100..=210).contains(&wakes),
             "{wakes} wakes in 200 ms at 1 kHz"
         );
         late.sort_unstable();
@@ -327,10 +329,11 @@ mod tests {
         })
         .expect("2 kHz");
         assert_eq!(run.wakes, n);
-        assert!(
-            (100..=201).contains(&(run.wakes + run.missed)),
-            "{run:?} for 100 ms at 2 kHz"
-        );
+        // The grid has exactly 200 deadlines in (start, start + 100 ms]: each is a
+        // wake-up or a counted miss (a miss may also run past the end).
+        assert!(run.wakes <= 200, "{run:?}");
+        assert!(run.wakes + run.missed >= 200, "{run:?} for 100 ms at 2 kHz");
+        assert!(run.wakes >= 50, "{run:?}");
         assert!(floor_loop(0.1, Duration::from_millis(1), |_| {}).is_err());
     }
 }

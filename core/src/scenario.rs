@@ -74,7 +74,8 @@ pub struct Scenario {
 pub struct ArmSection {
     /// True link lengths, mm (3 to 12 links).
     pub lengths_mm: Vec<f64>,
-    /// The controller's model of the link lengths, mm (default: the true ones).
+    /// Link lengths the controller's Jacobian is built from, mm (default: the true
+    /// ones; Simulation 2 uses Table 2's wrong `l^`).
     #[serde(default)]
     pub model_lengths_mm: Option<Vec<f64>>,
     /// Initial joint angles, rad.

@@ -18,9 +18,11 @@ use crate::types::*;
 pub struct SimConfig {
     /// Object and obstacles.
     pub scene: Scene,
-    /// The real arm's link lengths (moves, evaluated).
+    /// The real arm's link lengths (moves, evaluated; the controller's forward
+    /// kinematics use them too).
     pub true_arm: ArmModel,
-    /// The controller's model of the arm (Table 2's `l^` for "Jacobian with errors").
+    /// The link lengths the controller's Jacobian is built from (Table 2's `l^` for
+    /// Simulation 2's "Jacobian with errors"; else the true ones).
     pub model_arm: ArmModel,
     /// Joint limits.
     pub limits: JointLimits,
@@ -147,7 +149,7 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
             return Err(SimError::Timing { what, value });
         }
     }
-    let mut guidance = Guidance::new(cfg.pipeline, cfg.model_arm, cfg.limits);
+    let mut guidance = Guidance::new(cfg.pipeline, cfg.true_arm, cfg.model_arm, cfg.limits);
     let mut planner = ScenePlanner::new(cfg.pipeline)?;
     let mut noise = Noise::new(cfg.seed);
     let mut q = cfg.initial;
@@ -201,8 +203,8 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
             }
         }
         if guidance.wants_plan(t) {
-            let frames = cfg.model_arm.frames(&q);
-            if let Some(plan) = planner.plan(&frames, cfg.model_arm.reach()) {
+            let frames = cfg.true_arm.frames(&q);
+            if let Some(plan) = planner.plan(&frames, cfg.true_arm.reach()) {
                 guidance.set_plan(plan);
                 res.predicted_paths = planner.predicted_paths().to_vec();
             }

@@ -5,6 +5,7 @@
 //! e      = X_goal - X                         (attitude wrapped)
 //! dX     = law(e, |v_goal|, dt) + v_goal dt   (eqs. 2-5 or 7-10)
 //! dX_xy  = LRCM(dX_xy)  or  dX_xy + F_apf dt  (eqs. 23-28 / 32)
+//! dX_psi += last-link turn-away rate * dt     (ours: `avoid::last_link`)
 //! dTheta = J* dX + (I - J* J) g dt            (eqs. 4, 29-30)
 //! Theta  = clamp(Theta + dTheta)              (eq. 6, joint and speed limits)
 //! ```
@@ -12,7 +13,7 @@
 //! [`Tracker::tick`] allocates nothing and reads no clock: `dt` comes in.
 
 use crate::arm::{ArmModel, JointLimits};
-use crate::avoid::{AvoidParams, EeAvoidance, apf, lrcm, nullspace};
+use crate::avoid::{AvoidParams, EeAvoidance, apf, last_link, lrcm, nullspace};
 use crate::control::{ControlLaw, TaskController};
 use crate::dls::{Dls, DlsParams};
 use crate::types::*;
@@ -30,6 +31,18 @@ pub struct TrackerParams {
     pub ee_avoidance: EeAvoidance,
     /// Null-space avoidance for the arms (eq. 29) on or off.
     pub null_space: bool,
+    /// Cap on the end-effector's commanded speed, mm/s (the whole planned step,
+    /// feedforward included, is scaled down to it). Avoidance needs time to act:
+    /// at 400 mm/s the end-effector crosses the 80 mm safe area in 0.2 s. Typical: 400.
+    pub max_speed_mm_s: f64,
+    /// Cap on the commanded attitude rate, rad/s. Typical: 3.
+    pub max_rate_rad_s: f64,
+    /// Contact guard (ours, not the paper's): a step that would bring a link within
+    /// this distance of an obstacle's surface, closer than it is now, is halved
+    /// until it does not (at most four times, then the arm holds), mm. Links then
+    /// never pass through obstacles, whatever the law asks. Negative turns it off.
+    /// Typical: 3.
+    pub contact_margin_mm: f64,
 }
 
 impl Default for TrackerParams {
@@ -40,6 +53,9 @@ impl Default for TrackerParams {
             avoid: AvoidParams::default(),
             ee_avoidance: EeAvoidance::Lrcm,
             null_space: true,
+            max_speed_mm_s: 400.0,
+            max_rate_rad_s: 3.0,
+            contact_margin_mm: 3.0,
         }
     }
 }
@@ -74,16 +90,25 @@ pub struct TickOutput {
 #[derive(Debug, Clone)]
 pub struct Tracker {
     model: ArmModel,
+    jacobian_model: ArmModel,
     limits: JointLimits,
     params: TrackerParams,
     law: TaskController,
 }
 
 impl Tracker {
-    /// A tracker for an arm `model` (the controller's link lengths) and its limits.
-    pub fn new(model: ArmModel, limits: JointLimits, params: TrackerParams) -> Self {
+    /// A tracker for an arm whose forward kinematics (pose, critical points) use
+    /// `model` and whose Jacobian uses `jacobian_model` (the same arm, or Table 2's
+    /// wrong lengths for Simulation 2's "Jacobian with errors"), within `limits`.
+    pub fn new(
+        model: ArmModel,
+        jacobian_model: ArmModel,
+        limits: JointLimits,
+        params: TrackerParams,
+    ) -> Self {
         Self {
             model,
+            jacobian_model,
             limits,
             law: TaskController::new(params.law),
             params,
@@ -123,6 +148,16 @@ impl Tracker {
         error.z = wrap_angle(error.z);
         let speed = goal.velocity.xy().norm();
         let mut dx = self.law.step(&error, speed, dt) + goal.velocity * dt;
+        let step = dx.xy().norm();
+        let max_step = self.params.max_speed_mm_s * dt;
+        if step > max_step && step > 0.0 {
+            dx.x *= max_step / step;
+            dx.y *= max_step / step;
+        }
+        dx.z = dx.z.clamp(
+            -self.params.max_rate_rad_s * dt,
+            self.params.max_rate_rad_s * dt,
+        );
 
         let ee = frames.end_effector();
         match self.params.ee_avoidance {
@@ -139,14 +174,39 @@ impl Tracker {
             EeAvoidance::Off => {}
         }
 
-        let j = self.model.jacobian(&frames);
+        if !matches!(self.params.ee_avoidance, EeAvoidance::Off) {
+            dx.z += last_link::attitude_rate(&frames, obstacles, &self.params.avoid) * dt;
+        }
+        let j = if self.jacobian_model == self.model {
+            self.model.jacobian(&frames)
+        } else {
+            self.jacobian_model.jacobian(&self.jacobian_model.frames(q))
+        };
         let dls = Dls::new(&j, &self.params.dls);
         let mut dq = dls.solve(&dx);
         if self.params.null_space && !obstacles.is_empty() {
             let g = nullspace::gradient(&self.model, &frames, obstacles, &self.params.avoid) * dt;
             dq += dls.project_null(&g);
         }
-        let (command, clamped) = self.limits.clamp_step(q, &dq, dt);
+        let (mut command, mut clamped) = self.limits.clamp_step(q, &dq, dt);
+        if self.params.contact_margin_mm >= 0.0 && !obstacles.is_empty() {
+            let margin = self.params.contact_margin_mm;
+            let now = link_clearances(&self.model.frames(q), obstacles);
+            let mut scale = 1.0;
+            for _ in 0..5 {
+                let next = link_clearances(&self.model.frames(&command), obstacles);
+                if !guard_violated(&now, &next, obstacles.len(), margin) {
+                    break;
+                }
+                scale *= 0.5;
+                clamped = true;
+                command = if scale < 0.06 {
+                    self.hold(q)
+                } else {
+                    self.limits.clamp_step(q, &(dq * scale), dt).0
+                };
+            }
+        }
         let velocity = if dt > 0.0 {
             (command - q) / dt
         } else {
@@ -161,4 +221,27 @@ impl Tracker {
             lambda: dls.lambda(),
         }
     }
+}
+
+/// Per obstacle, the smallest distance from any link to its surface, mm.
+fn link_clearances(frames: &crate::arm::Frames, obstacles: &[Obstacle]) -> [f64; MAX_OBSTACLES] {
+    let mut out = [f64::INFINITY; MAX_OBSTACLES];
+    for (slot, o) in out.iter_mut().zip(obstacles) {
+        for k in 1..=frames.links() {
+            let (a, b) = frames.link(k);
+            *slot = slot.min(crate::geometry::segment_point_distance(a, b, o.centre) - o.radius);
+        }
+    }
+    out
+}
+
+/// A step violates the contact guard when it brings some link within `margin` of
+/// an obstacle's surface and closer than before.
+fn guard_violated(
+    now: &[f64; MAX_OBSTACLES],
+    next: &[f64; MAX_OBSTACLES],
+    n: usize,
+    margin: f64,
+) -> bool {
+    (0..n.min(MAX_OBSTACLES)).any(|j| next[j] < margin && next[j] < now[j])
 }

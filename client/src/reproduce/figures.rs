@@ -68,13 +68,27 @@ pub fn arm_snapshots(
     )
     .equal_aspect(true)
     .legend(Legend::UpperLeft);
-    let n = r.samples.len();
+    // Up to the grasp (the run's point), snapshots while the arm moves.
+    let end = r.t_grasp_s.map_or(r.samples.len(), |t| {
+        r.samples
+            .iter()
+            .position(|s| s.t >= t)
+            .map_or(r.samples.len(), |i| i + 1)
+    });
+    let samples = &r.samples[..end.max(1)];
+    let first_move = samples
+        .iter()
+        .position(|s| s.q != samples[0].q)
+        .unwrap_or(0)
+        .saturating_sub(1);
+    let moving = &samples[first_move..];
+    let n = moving.len();
     let picks: Vec<usize> = (0..12).map(|k| k * (n.saturating_sub(1)) / 11).collect();
     let arms: Vec<Vec<(f64, f64)>> = picks
         .iter()
         .map(|&i| {
             cfg.true_arm
-                .frames(&r.samples[i].q)
+                .frames(&moving[i].q)
                 .points()
                 .iter()
                 .map(|p| (p.x, p.y))
@@ -85,17 +99,19 @@ pub fn arm_snapshots(
     f.line(
         "end-effector",
         palette(0),
-        r.samples.iter().map(|s| (s.ee.x, s.ee.y)).collect(),
+        samples.iter().map(|s| (s.ee.x, s.ee.y)).collect(),
     );
     f.line(
         "object",
         palette(1),
-        r.samples.iter().map(|s| (s.object.x, s.object.y)).collect(),
+        samples.iter().map(|s| (s.object.x, s.object.y)).collect(),
     );
     let mut buf = [Obstacle::still(Point::zeros(), 0.0); MAX_OBSTACLES];
+    let t_move = moving.first().map_or(0.0, |s| s.t);
+    let t_end = samples.last().map_or(0.0, |s| s.t);
     for (label, t, c) in [
-        ("obstacles at start", 0.0, 2),
-        ("obstacles at end", r.samples.last().map_or(0.0, |s| s.t), 3),
+        ("obstacles when the arm starts", t_move, 2),
+        ("obstacles at the end", t_end, 3),
     ] {
         let k = cfg.scene.obstacles_at(t, &mut buf);
         if k > 0 {

@@ -14,6 +14,7 @@
 //! for `d = 0`, coincident points and zero steps; see each function).
 
 pub mod apf;
+pub mod last_link;
 pub mod lrcm;
 pub mod nullspace;
 
@@ -76,6 +77,9 @@ pub struct AvoidParams {
     /// end-effector holding within 0.01 mm; most of `J_c^T n` lies in the row
     /// space of `J` and is removed by the projection).
     pub null_gain: f64,
+    /// Attitude rate that turns the last link away from an obstacle at `d_min`
+    /// (weight 2 of eq. 30), rad/s; see [`last_link`]. 0 turns it off. Typical: 1.
+    pub last_link_gain: f64,
     /// Potential-field gain `k_r` (eq. 32), mm^3 * (mm/s): the force is read as a
     /// velocity in mm/s (30 mm/s at 50 mm, 231 mm/s at `d_min` = 30 mm,
     /// 937 mm/s at 20 mm). Table 4: 1e7.
@@ -95,6 +99,7 @@ impl Default for AvoidParams {
             lrcm_side: LrcmSide::Shorter,
             lrcm_ahead_only: true,
             null_gain: 1e-2,
+            last_link_gain: 3.0,
             k_r: 1e7,
             apf_max_speed: 2000.0,
         }

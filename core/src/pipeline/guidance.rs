@@ -43,10 +43,16 @@ pub struct Guidance {
 }
 
 impl Guidance {
-    /// Guidance for an arm with controller model `model` and `limits`.
-    pub fn new(params: PipelineParams, model: ArmModel, limits: JointLimits) -> Self {
+    /// Guidance for an arm with kinematics `model`, Jacobian model `jacobian_model`
+    /// (see [`Tracker::new`]) and `limits`.
+    pub fn new(
+        params: PipelineParams,
+        model: ArmModel,
+        jacobian_model: ArmModel,
+        limits: JointLimits,
+    ) -> Self {
         Self {
-            tracker: Tracker::new(model, limits, params.tracker),
+            tracker: Tracker::new(model, jacobian_model, limits, params.tracker),
             params,
             phase: Phase::Waiting,
             object: TrackEstimator::default(),

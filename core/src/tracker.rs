@@ -245,3 +245,72 @@ fn guard_violated(
 ) -> bool {
     (0..n.min(MAX_OBSTACLES)).any(|j| next[j] < margin && next[j] < now[j])
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arm::joints_from;
+    use proptest::prelude::*;
+
+    fn tracker() -> Tracker {
+        let limits = JointLimits::uniform(6, -2.9, 2.9, 2.0).expect("limits");
+        Tracker::new(ArmModel::paper(), ArmModel::paper(), limits, TrackerParams::default())
+    }
+
+    proptest! {
+        #[test]
+        fn commands_stay_finite_and_within_limits(
+            q in proptest::collection::vec(-2.9f64..2.9, 6),
+            gx in -2000.0f64..2000.0, gy in -2000.0f64..2000.0, gz in -10.0f64..10.0,
+            vx in -1000.0f64..1000.0, vy in -1000.0f64..1000.0,
+            obs in proptest::collection::vec((-900.0f64..900.0, -900.0f64..900.0, 1.0f64..60.0), 0..6),
+            dt in 1e-4f64..0.02,
+        ) {
+            let mut t = tracker();
+            let q = joints_from(&q).expect("joints");
+            let obstacles: Vec<Obstacle> = obs.iter().map(|&(x, y, r)| Obstacle::still(Point::new(x, y), r)).collect();
+            let goal = Goal { pose: Pose::new(gx, gy, gz), velocity: Pose::new(vx, vy, 0.0) };
+            for _ in 0..3 {
+                let out = t.tick(&q, &goal, &obstacles, dt);
+                let lim = t.limits();
+                for i in 0..6 {
+                    prop_assert!(out.command[i].is_finite());
+                    prop_assert!(out.command[i] >= lim.min[i] && out.command[i] <= lim.max[i]);
+                    prop_assert!((out.command[i] - q[i]).abs() <= lim.max_velocity[i] * dt + 1e-12);
+                }
+                for i in 6..MAX_JOINTS {
+                    prop_assert_eq!(out.command[i], 0.0);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn non_finite_goal_holds_still() {
+        let mut t = tracker();
+        let q = joints_from(&[0.3, 0.3, 0.6, 0.5, 0.5, 0.8]).expect("joints");
+        let goal = Goal { pose: Pose::new(f64::NAN, 0.0, 0.0), velocity: Pose::zeros() };
+        let out = t.tick(&q, &goal, &[], 0.001);
+        assert!(out.command.iter().all(|v| v.is_finite()));
+        assert!((out.command - q).norm() < 1e-12, "moved on a NaN goal: {:?}", out.command - q);
+    }
+
+    #[test]
+    fn contact_guard_stops_a_link_short_of_an_obstacle() {
+        let mut t = tracker();
+        let q = joints_from(&[0.3, 0.3, 0.6, 0.5, 0.5, 0.8]).expect("joints");
+        let f = t.model().frames(&q);
+        // An obstacle just beside link 3, and a goal that sweeps the arm through it.
+        let (a, b) = f.link(3);
+        let mid = (a + b) / 2.0;
+        let dir = (b - a).normalize();
+        let ob = Obstacle::still(mid + Point::new(dir.y, -dir.x) * 20.0, 15.0);
+        let goal = Goal { pose: Pose::new(600.0, -300.0, 0.0), velocity: Pose::zeros() };
+        let mut q = q;
+        for _ in 0..2000 {
+            q = t.tick(&q, &goal, &[ob], 0.001).command;
+            let c = crate::sim::clearance(&t.model().frames(&q), &[ob]);
+            assert!(c > 0.0, "link touched the obstacle: clearance {c}");
+        }
+    }
+}

@@ -254,7 +254,12 @@ mod tests {
 
     fn tracker() -> Tracker {
         let limits = JointLimits::uniform(6, -2.9, 2.9, 2.0).expect("limits");
-        Tracker::new(ArmModel::paper(), ArmModel::paper(), limits, TrackerParams::default())
+        Tracker::new(
+            ArmModel::paper(),
+            ArmModel::paper(),
+            limits,
+            TrackerParams::default(),
+        )
     }
 
     proptest! {
@@ -289,10 +294,17 @@ mod tests {
     fn non_finite_goal_holds_still() {
         let mut t = tracker();
         let q = joints_from(&[0.3, 0.3, 0.6, 0.5, 0.5, 0.8]).expect("joints");
-        let goal = Goal { pose: Pose::new(f64::NAN, 0.0, 0.0), velocity: Pose::zeros() };
+        let goal = Goal {
+            pose: Pose::new(f64::NAN, 0.0, 0.0),
+            velocity: Pose::zeros(),
+        };
         let out = t.tick(&q, &goal, &[], 0.001);
         assert!(out.command.iter().all(|v| v.is_finite()));
-        assert!((out.command - q).norm() < 1e-12, "moved on a NaN goal: {:?}", out.command - q);
+        assert!(
+            (out.command - q).norm() < 1e-12,
+            "moved on a NaN goal: {:?}",
+            out.command - q
+        );
     }
 
     #[test]
@@ -305,7 +317,10 @@ mod tests {
         let mid = (a + b) / 2.0;
         let dir = (b - a).normalize();
         let ob = Obstacle::still(mid + Point::new(dir.y, -dir.x) * 20.0, 15.0);
-        let goal = Goal { pose: Pose::new(600.0, -300.0, 0.0), velocity: Pose::zeros() };
+        let goal = Goal {
+            pose: Pose::new(600.0, -300.0, 0.0),
+            velocity: Pose::zeros(),
+        };
         let mut q = q;
         for _ in 0..2000 {
             q = t.tick(&q, &goal, &[ob], 0.001).command;

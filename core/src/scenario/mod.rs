@@ -13,6 +13,8 @@ use crate::sim::SimConfig;
 use crate::types::MAX_OBSTACLES;
 use serde::Deserialize;
 
+pub mod builtin;
+
 /// Why a scenario was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ScenarioError {

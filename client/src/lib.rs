@@ -3,4 +3,7 @@
 pub mod plot;
 pub mod predict_cmd;
 pub mod reproduce;
+pub mod run;
 pub mod scenarios;
+pub mod status;
+pub mod stop;

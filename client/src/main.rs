@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use pursuit_client::{predict_cmd, reproduce};
+use pursuit_client::{predict_cmd, reproduce, run, status, stop};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -33,6 +33,14 @@ enum Command {
     },
     /// Predict the path of a body from observed points (CSV `x,y` per line).
     Predict(predict_cmd::PredictArgs),
+    /// Start pursuitd and sim-plant, follow the run to the grasp, stop them, write a run directory.
+    ///
+    /// The binaries are taken from the directory of this executable (or $PURSUIT_BIN_DIR).
+    Run(run::RunArgs),
+    /// Show the running daemon's phase, connections, path, counters and latencies.
+    Status(status::StatusArgs),
+    /// Ask the running daemon to stop, and wait until it has.
+    Stop(stop::StopArgs),
 }
 
 fn main() -> ExitCode {
@@ -67,6 +75,12 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Predict(args) => {
             print!("{}", predict_cmd::execute(&args)?);
+            Ok(())
+        }
+        Command::Run(args) => run::execute(&args),
+        Command::Status(args) => status::execute(&args),
+        Command::Stop(args) => {
+            println!("{}", stop::execute(&args)?);
             Ok(())
         }
     }

@@ -1,0 +1,508 @@
+//! `pursuit run`: starts `pursuitd` and `sim-plant` (or attaches to running ones),
+//! follows the run until the grasp or the duration, stops the children, and writes
+//! the run directory:
+//!
+//! | file | what |
+//! |---|---|
+//! | `summary.json` | the object `--json` prints ([`summary::summary_json`]) |
+//! | `trajectory.csv` | 100 Hz samples: time, phase, path, joints, end-effector, object, errors, clearance |
+//! | `path.svg`, `errors.svg`, `latency.svg` | figures |
+//! | `pursuitd.log`, `sim-plant.log` | the children's stdout and stderr |
+//! | `stats/` | the daemon's histogram files (its `--stats-dir`) |
+
+pub mod children;
+pub mod dir;
+pub mod figures;
+pub mod link;
+pub mod progress;
+pub mod record;
+pub mod summary;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use clap::Args;
+use pursuit_core::arm::ArmModel;
+use pursuit_core::scenario::builtin;
+use pursuit_interface::daemon_to_client::{STATUS_PLANT_CONNECTED, STATUS_SCENE_CONNECTED};
+use pursuit_interface::scene_to_client::{EVAL_GRASPED, TRUTH_SCENARIO_FINISHED};
+use pursuit_interface::{DEFAULT_PREFIX, Phase, Topic};
+
+use self::children::{Child, DAEMON_BIN, PLANT_BIN};
+use self::link::{Link, fmt_secs, monotonic_ns};
+use self::progress::Progress;
+use self::record::Recorder;
+use self::summary::{End, Outcome};
+use crate::scenarios;
+use crate::status::{phase_name, scene_time_s};
+
+/// The children run this much longer than `--duration` on their own (`--duration`
+/// passed to them), so they end even if `pursuit` itself is killed, s.
+pub const CHILD_DURATION_MARGIN_S: f64 = 10.0;
+/// Without a fresh status for this long, the run fails.
+pub const STATUS_SILENCE: Duration = Duration::from_secs(2);
+/// Loop period of the run (sampling is at 100 Hz).
+pub const LOOP_PERIOD: Duration = Duration::from_millis(3);
+
+/// `pursuit run` arguments.
+#[derive(Debug, Clone, Args)]
+pub struct RunArgs {
+    /// Built-in scenario name or scenario file.
+    #[arg(long, value_name = "NAME|FILE", default_value = scenarios::DEFAULT)]
+    pub scenario: String,
+    /// Run length, s of scene time (default: the scenario's duration_s).
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// Control rate of the daemon, Hz.
+    #[arg(long, value_name = "HZ", default_value_t = 1000.0)]
+    pub rate: f64,
+    /// Print one JSON object (the summary) on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Run directory (default runs/<scenario>-<UTC timestamp>).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Use the pursuitd and sim-plant already running under the prefix; start and stop nothing.
+    #[arg(long)]
+    pub attach: bool,
+    /// Service prefix.
+    #[arg(long, value_name = "P", default_value = DEFAULT_PREFIX)]
+    pub prefix: String,
+    /// How long to wait for the daemon to report plant and scene connected, s.
+    #[arg(long, value_name = "S", default_value_t = 15.0)]
+    pub connect_timeout: f64,
+    /// How long each child may take to exit after SIGINT before SIGKILL, s.
+    #[arg(long, value_name = "S", default_value_t = 5.0)]
+    pub stop_timeout: f64,
+}
+
+fn seconds(name: &str, v: f64) -> Result<Duration> {
+    anyhow::ensure!(
+        v.is_finite() && v > 0.0 && v < 1e6,
+        "{name} {v}: must be a positive number of seconds"
+    );
+    Ok(Duration::from_secs_f64(v))
+}
+
+/// The `--scenario` value for the children: a built-in name as is, a file as an
+/// absolute path.
+fn scenario_arg(s: &str) -> String {
+    if builtin::text(s).is_some() {
+        return s.to_string();
+    }
+    std::fs::canonicalize(s).map_or_else(|_| s.to_string(), |p| p.display().to_string())
+}
+
+/// The command lines of the two children.
+pub fn child_args(
+    prefix: &str,
+    scenario: &str,
+    rate_hz: f64,
+    stats_dir: &Path,
+    duration_s: f64,
+) -> (Vec<String>, Vec<String>) {
+    let d = format!("{}", duration_s + CHILD_DURATION_MARGIN_S);
+    let daemon = vec![
+        "--prefix".into(),
+        prefix.into(),
+        "--scenario".into(),
+        scenario.into(),
+        "--rate".into(),
+        format!("{rate_hz}"),
+        "--stats-dir".into(),
+        stats_dir.display().to_string(),
+        "--duration".into(),
+        d.clone(),
+    ];
+    let plant = vec![
+        "--prefix".into(),
+        prefix.into(),
+        "--scenario".into(),
+        scenario.into(),
+        "--duration".into(),
+        d,
+    ];
+    (daemon, plant)
+}
+
+fn tails(children: &[Child]) -> String {
+    children
+        .iter()
+        .map(Child::tail_report)
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// Fails when a child has exited, quoting its log.
+fn check_children(children: &mut [Child]) -> Result<()> {
+    for i in 0..children.len() {
+        if let Some(status) = children[i].exited()? {
+            anyhow::bail!(
+                "{} (pid {}) exited unexpectedly ({status})\n{}",
+                children[i].name(),
+                children[i].pid(),
+                tails(children)
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Waits until the daemon reports both plant and scene connected.
+fn wait_connected(
+    link: &mut Link,
+    children: &mut [Child],
+    timeout: Duration,
+    interrupted: &AtomicBool,
+) -> Result<()> {
+    let start = Instant::now();
+    loop {
+        link.poll()?;
+        if let Some(s) = &link.status {
+            let f = s.message.flags;
+            if f & STATUS_PLANT_CONNECTED != 0 && f & STATUS_SCENE_CONNECTED != 0 {
+                return Ok(());
+            }
+        }
+        check_children(children)?;
+        anyhow::ensure!(
+            !interrupted.load(Ordering::SeqCst),
+            "interrupted while waiting for the daemon to connect"
+        );
+        if start.elapsed() >= timeout {
+            let state = match &link.status {
+                Some(s) => {
+                    let f = s.message.flags;
+                    format!(
+                        "last status: phase {}, plant connected {}, scene connected {}",
+                        phase_name(s.message.phase),
+                        f & STATUS_PLANT_CONNECTED != 0,
+                        f & STATUS_SCENE_CONNECTED != 0
+                    )
+                }
+                None => format!("no status on service {}", link.service(Topic::Status)),
+            };
+            let hint = if children.is_empty() {
+                String::new()
+            } else {
+                format!("\n{}", tails(children))
+            };
+            anyhow::bail!(
+                "pursuitd and sim-plant did not connect within {} s ({state}){hint}",
+                fmt_secs(timeout)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// Follows the run from the connection to its end; samples the trajectory and shows
+/// the progress line. Returns why it ended and when the peers connected.
+fn follow(
+    link: &mut Link,
+    kids: &mut [Child],
+    rec: &mut Recorder,
+    progress: &mut Progress,
+    attach: bool,
+    duration_s: f64,
+    interrupted: &AtomicBool,
+) -> Result<(End, Instant)> {
+    let connected = Instant::now();
+    let wall_cap = Duration::from_secs_f64(duration_s + CHILD_DURATION_MARGIN_S / 2.0);
+    let end = loop {
+        let fresh = link.poll()?;
+        let now = monotonic_ns();
+        let status = link.status.as_ref().map(|s| &s.message);
+        let truth = link.truth.as_ref().map(|t| &t.message);
+        let joints = link.joints.as_ref().map(|j| &j.message);
+        let wall_s = connected.elapsed().as_secs_f64();
+        let scene_s =
+            truth.map(|t| now.saturating_sub(t.evaluation.scenario_start_ns) as f64 / 1e9);
+        let t_s = scene_s.unwrap_or(wall_s);
+        if fresh.joints || fresh.truth {
+            rec.record(t_s, status, truth, joints, false);
+        }
+        progress.update(|| progress::line(t_s, status, truth));
+        let grasped = truth.is_some_and(|t| t.evaluation.flags & EVAL_GRASPED != 0)
+            || (truth.is_none() && status.is_some_and(|s| s.phase == Phase::Grasped as u32));
+        // Elapsed for the duration: scene time when this run started the scene.
+        let elapsed_s = if attach { wall_s } else { t_s };
+        if grasped {
+            break End::Grasped;
+        }
+        if truth.is_some_and(|t| t.flags & TRUTH_SCENARIO_FINISHED != 0) {
+            break End::ScenarioFinished;
+        }
+        if interrupted.load(Ordering::SeqCst) {
+            break End::Interrupted;
+        }
+        if elapsed_s >= duration_s || connected.elapsed() >= wall_cap {
+            break End::Duration;
+        }
+        check_children(kids)?;
+        if let Some(s) = &link.status
+            && now.saturating_sub(s.at_ns) > STATUS_SILENCE.as_nanos() as u64
+        {
+            anyhow::bail!(
+                "pursuitd status on {} silent for {} s{}",
+                link.service(Topic::Status),
+                fmt_secs(STATUS_SILENCE),
+                if kids.is_empty() {
+                    String::new()
+                } else {
+                    format!("\n{}", tails(kids))
+                }
+            );
+        }
+        std::thread::sleep(LOOP_PERIOD);
+    };
+    Ok((end, connected))
+}
+
+/// Runs `pursuit run`.
+pub fn execute(args: &RunArgs) -> Result<()> {
+    let scenario = scenarios::load(&args.scenario)?;
+    let duration_s = args.duration.unwrap_or(scenario.duration_s);
+    seconds("--duration", duration_s)?;
+    anyhow::ensure!(
+        args.rate.is_finite() && args.rate > 0.0,
+        "--rate {}: must be a positive number of Hz",
+        args.rate
+    );
+    let connect_timeout = seconds("--connect-timeout", args.connect_timeout)?;
+    let stop_timeout = seconds("--stop-timeout", args.stop_timeout)?;
+    let arm = ArmModel::new(&scenario.arm.lengths_mm)
+        .with_context(|| format!("scenario {}: arm.lengths_mm", scenario.name))?;
+    let bins = if args.attach {
+        None
+    } else {
+        Some((children::find(DAEMON_BIN)?, children::find(PLANT_BIN)?))
+    };
+    let run_dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| dir::default_run_dir(&scenario.name));
+    std::fs::create_dir_all(&run_dir)
+        .with_context(|| format!("cannot create the run directory {}", run_dir.display()))?;
+    let run_dir = std::path::absolute(&run_dir).unwrap_or(run_dir);
+
+    let interrupted = Arc::new(AtomicBool::new(false));
+    let flag = interrupted.clone();
+    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
+        .context("cannot install the Ctrl-C handler")?;
+
+    let mut link = Link::open(&args.prefix, "pursuit-run", true)?;
+    let mut progress = Progress::new(true);
+    let mut kids: Vec<Child> = Vec::new();
+    let stats_dir = run_dir.join("stats");
+    match &bins {
+        Some((daemon, plant)) => {
+            std::thread::sleep(Duration::from_millis(150));
+            link.poll()?;
+            if let Some(s) = &link.status {
+                anyhow::bail!(
+                    "a pursuitd (pid {}) already publishes on {}: use --attach, `pursuit stop --prefix {}`, or another --prefix",
+                    s.message.pid,
+                    link.service(Topic::Status),
+                    args.prefix
+                );
+            }
+            // The daemon writes its histograms here on exit.
+            std::fs::create_dir_all(&stats_dir)
+                .with_context(|| format!("cannot create {}", stats_dir.display()))?;
+            let (da, pa) = child_args(
+                &args.prefix,
+                &scenario_arg(&args.scenario),
+                args.rate,
+                &stats_dir,
+                duration_s,
+            );
+            kids.push(Child::spawn(daemon, &da, &run_dir.join("pursuitd.log"))?);
+            kids.push(Child::spawn(plant, &pa, &run_dir.join("sim-plant.log"))?);
+            progress.note(&format!(
+                "started {} (pid {}) and {} (pid {}), prefix {}, logs in {}",
+                DAEMON_BIN,
+                kids[0].pid(),
+                PLANT_BIN,
+                kids[1].pid(),
+                args.prefix,
+                run_dir.display()
+            ));
+        }
+        None => {
+            link.wait_status(crate::status::STATUS_TIMEOUT).map_err(|e| {
+                e.context(format!(
+                    "--attach: nothing to attach to under prefix {p} (start pursuitd and sim-plant with --prefix {p}, or run without --attach)",
+                    p = args.prefix
+                ))
+            })?;
+        }
+    }
+    let mut rec = Recorder::new(arm, duration_s);
+    let followed =
+        wait_connected(&mut link, &mut kids, connect_timeout, &interrupted).and_then(|()| {
+            follow(
+                &mut link,
+                &mut kids,
+                &mut rec,
+                &mut progress,
+                args.attach,
+                duration_s,
+                &interrupted,
+            )
+        });
+    let (end, connected) = match followed {
+        Ok(x) => x,
+        Err(e) => {
+            progress.finish();
+            let stops: Vec<String> = kids
+                .iter_mut()
+                .filter_map(|k| k.stop(stop_timeout).ok())
+                .map(|r| r.describe())
+                .collect();
+            if stops.is_empty() {
+                return Err(e);
+            }
+            anyhow::bail!("{e:#}\n{}", stops.join("\n"));
+        }
+    };
+    let elapsed_s = connected.elapsed().as_secs_f64();
+    progress.update_now(|| {
+        let t = link
+            .truth
+            .as_ref()
+            .map_or(elapsed_s, |t| scene_time_s(&t.message));
+        progress::line(
+            t,
+            link.status.as_ref().map(|s| &s.message),
+            link.truth.as_ref().map(|t| &t.message),
+        )
+    });
+    progress.finish();
+
+    // One more status, so the latencies cover the whole run.
+    let wait_from = Instant::now();
+    while wait_from.elapsed() < Duration::from_millis(250) {
+        if link.poll()?.status {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let final_status = link.status.map(|s| s.message);
+    let final_truth = link.truth.map(|t| t.message);
+    let final_t = final_truth.as_ref().map_or(elapsed_s, scene_time_s);
+    rec.record(
+        final_t,
+        final_status.as_ref(),
+        final_truth.as_ref(),
+        link.joints.as_ref().map(|j| &j.message),
+        true,
+    );
+    let plant_pid = link
+        .joints
+        .as_ref()
+        .map(|j| j.message.header.source_id)
+        .or(final_truth.as_ref().map(|t| t.header.source_id));
+    drop(link);
+
+    let mut stops = Vec::new();
+    for kid in &mut kids {
+        let r = kid.stop(stop_timeout)?;
+        if r.how == children::StopHow::Sigkill {
+            progress.note(&format!("warning: {}", r.describe()));
+        }
+        stops.push(r);
+    }
+
+    let title = format!(
+        "{} ({})",
+        scenario.name,
+        if args.attach {
+            "attached"
+        } else {
+            "pursuit run"
+        }
+    );
+    rec.write_csv(&run_dir.join("trajectory.csv"))?;
+    figures::path_figure(
+        &run_dir,
+        &rec,
+        &format!("{title}: the arm's path among the obstacles"),
+    )?;
+    figures::errors_figure(&run_dir, &rec, &format!("{title}: errors and clearance"))?;
+    if let Some(s) = &final_status {
+        figures::latency_figure(&run_dir, s, &format!("{title}: latency percentiles"))?;
+    }
+    let mut files = dir::list_files(&run_dir)?;
+    if !files.iter().any(|f| f == "summary.json") {
+        files.push("summary.json".into());
+        files.sort();
+    }
+    // The daemon's own summary (its final histograms), kept beside ours.
+    let daemon_summary = std::fs::read_to_string(stats_dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
+    let outcome = Outcome {
+        scenario: scenario.name.clone(),
+        run_dir: run_dir.clone(),
+        stats_dir: (!args.attach).then_some(stats_dir),
+        attached: args.attach,
+        end,
+        duration_s,
+        elapsed_s,
+        requested_rate_hz: args.rate,
+        daemon_pid: kids
+            .first()
+            .map(Child::pid)
+            .or(final_status.as_ref().map(|s| s.pid)),
+        plant_pid: kids.get(1).map(Child::pid).or(plant_pid),
+        status: final_status,
+        truth: final_truth,
+        stops,
+        files,
+        daemon_summary,
+    };
+    let v = summary::summary_json(&outcome);
+    let path = run_dir.join("summary.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&v)? + "\n")
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        print!("{}", summary::summary_text(&outcome, &v));
+    }
+    anyhow::ensure!(
+        end != End::Interrupted,
+        "interrupted (Ctrl-C); the results so far are in {}",
+        run_dir.display()
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn children_get_prefix_scenario_rate_stats_dir_and_a_longer_duration() {
+        let (d, p) = child_args("pfx", "fig12", 500.0, Path::new("/r/stats"), 12.0);
+        assert_eq!(
+            d.join(" "),
+            "--prefix pfx --scenario fig12 --rate 500 --stats-dir /r/stats --duration 22"
+        );
+        assert_eq!(p.join(" "), "--prefix pfx --scenario fig12 --duration 22");
+        assert_eq!(scenario_arg("fig12"), "fig12");
+        let here = std::env::current_dir().expect("cwd");
+        assert_eq!(
+            scenario_arg("Cargo.toml"),
+            here.join("Cargo.toml")
+                .canonicalize()
+                .expect("exists")
+                .display()
+                .to_string()
+        );
+    }
+}

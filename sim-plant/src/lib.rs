@@ -1,0 +1,43 @@
+//! # sim-plant
+//!
+//! The simulated plant of Pursuit, in two halves that talk to the daemon only through
+//! the iceoryx2 interface (`docs/interface.md`):
+//!
+//! - the **arm** ([`arm_half`]): the scenario's true arm, integrated at `arm.rate_hz`
+//!   (default 1 kHz) from the newest `JointCommand`, with joint and speed limits,
+//!   optional first-order lag and transport delay, and a command watchdog; publishes
+//!   `JointState` every period;
+//! - the **scene** ([`scene_half`]): the scenario's object and obstacles, observed
+//!   with seeded noise at the sensor rate (default 50 Hz) as `Observation`, and judged
+//!   against the newest `JointState` (of whatever plant is attached) as `GroundTruth`
+//!   with its `Evaluation` (errors, clearance, collisions, grasp).
+//!
+//! Either half can be switched off (`--no-arm`, `--no-scene`). The dynamics and the
+//! evaluation are pure ([`arm::ArmSim`], [`scene::SceneSim`], [`evaluate::Evaluator`]):
+//! time comes in as arguments; the threads only add the clock and the IPC.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`config`] | `config/plant.toml`: keys, defaults, ranges |
+//! | [`scenario`] | `--scenario NAME|FILE` |
+//! | [`arm`], [`delay`] | the arm's dynamics, watchdog and delay line (pure) |
+//! | [`scene`], [`evaluate`] | observations, ground truth, evaluation (pure) |
+//! | [`arm_half`], [`scene_half`] | the two threads |
+//! | [`run`], [`cleanup`] | start-up, stop, shared-memory tidying |
+
+pub mod arm;
+pub mod arm_half;
+pub mod cleanup;
+pub mod config;
+pub mod delay;
+pub mod evaluate;
+pub mod run;
+pub mod scenario;
+pub mod scene;
+pub mod scene_half;
+
+pub use arm::{ArmParams, ArmSim};
+pub use config::PlantConfig;
+pub use evaluate::Evaluator;
+pub use run::{RunOptions, RunReport, run};
+pub use scene::SceneSim;

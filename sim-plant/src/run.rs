@@ -1,0 +1,325 @@
+//! Starting both halves, waiting for the stop, shutting down cleanly.
+//!
+//! Each half runs on its own thread with its own iceoryx2 node (`sim-plant-arm`,
+//! `sim-plant-scene`) and ports, created on that thread (`ipc::Service` ports are
+//! `!Send`). Both report set-up success before [`run`] logs the start-up facts; a
+//! failure in either stops both and is returned. On stop (the flag, set by the
+//! binary's SIGINT/SIGTERM handler or by `--duration`) the arm publishes a last,
+//! holding state, both threads drop their ports and nodes, and [`cleanup::tidy`]
+//! removes the prefix's last shared-memory file if no other node uses the prefix.
+//!
+//! Every message sim-plant publishes carries `source_id` = its process id.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use pursuit_core::arm::{ArmError, ArmModel};
+use pursuit_core::scenario::Scenario;
+use pursuit_interface::{PrefixError, ServiceNames, transport};
+use pursuitd::rt::RtReport;
+use pursuitd::timing::TimingError;
+
+use crate::arm::{ArmParams, ArmParamsError};
+use crate::arm_half::{ArmHalf, ArmReport};
+use crate::cleanup::{self, Tidy};
+use crate::config::PlantConfig;
+use crate::scene::{SceneError, SceneSim};
+use crate::scene_half::{SceneHalf, SceneReport};
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// The plant config (prefix already overridden by `--prefix`).
+    pub config: PlantConfig,
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Run the arm half.
+    pub arm: bool,
+    /// Run the scene half.
+    pub scene: bool,
+    /// Stop after this long (from the end of start-up); `None`: until the stop flag.
+    pub duration: Option<Duration>,
+}
+
+/// Why the plant could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// `--no-arm` and `--no-scene` together.
+    #[error("both halves are switched off (--no-arm and --no-scene): nothing to run")]
+    NothingToRun,
+    /// The prefix was refused.
+    #[error(transparent)]
+    Prefix(#[from] PrefixError),
+    /// iceoryx2 config, node, service or port.
+    #[error("{half}: {source}")]
+    Interface {
+        /// `arm`, `scene` or `config`.
+        half: &'static str,
+        /// What failed.
+        source: transport::InterfaceError,
+    },
+    /// The arm from the scenario.
+    #[error("arm: {0}")]
+    ArmParams(#[from] ArmParamsError),
+    /// The scene from the scenario.
+    #[error("scene: {0}")]
+    Scene(#[from] SceneError),
+    /// The true arm for the evaluation.
+    #[error("scene: true arm: {0}")]
+    TrueArm(ArmError),
+    /// A rate the periodic sleeper refused.
+    #[error("{half}: {source}")]
+    Rate {
+        /// `arm` or `scene`.
+        half: &'static str,
+        /// What was refused.
+        source: TimingError,
+    },
+    /// A thread could not start or panicked.
+    #[error("{half} thread: {reason}")]
+    Thread {
+        /// `arm` or `scene`.
+        half: &'static str,
+        /// What happened.
+        reason: String,
+    },
+}
+
+/// A half's start-up report.
+#[derive(Debug, Clone)]
+pub enum Ready {
+    /// The arm half runs; its thread's real-time setup.
+    Arm {
+        /// What `rt::apply` achieved.
+        rt: RtReport,
+    },
+    /// The scene half runs.
+    Scene {
+        /// Scene time 0, `CLOCK_MONOTONIC` ns.
+        start_ns: u64,
+    },
+}
+
+/// What a run did.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    /// The arm half, if it ran.
+    pub arm: Option<ArmReport>,
+    /// The scene half, if it ran.
+    pub scene: Option<SceneReport>,
+    /// Shared-memory tidying at exit.
+    pub tidy: Tidy,
+}
+
+type Handle<R> = std::thread::JoinHandle<Option<R>>;
+
+fn spawn<R: Send + 'static>(
+    half: &'static str,
+    stop: &Arc<AtomicBool>,
+    tx: &mpsc::Sender<Result<Ready, RunError>>,
+    body: impl FnOnce(&Arc<AtomicBool>, &mpsc::Sender<Result<Ready, RunError>>) -> Option<R>
+    + Send
+    + 'static,
+) -> Result<Handle<R>, RunError> {
+    let (stop, tx) = (Arc::clone(stop), tx.clone());
+    std::thread::Builder::new()
+        .name(format!("sim-plant-{half}"))
+        .spawn(move || body(&stop, &tx))
+        .map_err(|e| RunError::Thread {
+            half,
+            reason: e.to_string(),
+        })
+}
+
+fn join<R>(half: &'static str, h: Option<Handle<R>>) -> Result<Option<R>, RunError> {
+    match h {
+        None => Ok(None),
+        Some(h) => h.join().map_err(|_| RunError::Thread {
+            half,
+            reason: "panicked".into(),
+        }),
+    }
+}
+
+/// Runs the halves asked for until `stop` is set (or the duration passes).
+pub fn run(opts: RunOptions, stop: &Arc<AtomicBool>) -> Result<RunReport, RunError> {
+    if !opts.arm && !opts.scene {
+        return Err(RunError::NothingToRun);
+    }
+    let cfg = &opts.config;
+    let s = &opts.scenario;
+    let names = ServiceNames::new(&cfg.prefix)?;
+    let ice =
+        transport::iceoryx2_config(&names, cfg.iceoryx2_config.as_deref()).map_err(|source| {
+            RunError::Interface {
+                half: "config",
+                source,
+            }
+        })?;
+    let scene_rate = cfg.scene.rate_hz.unwrap_or(s.sensor.rate_hz);
+    let arm = opts
+        .arm
+        .then(|| ArmParams::from_scenario(s, &cfg.arm))
+        .transpose()?
+        .map(|params| ArmHalf {
+            params,
+            rate_hz: cfg.arm.rate_hz,
+            rt: cfg.rt.to_rt_config(),
+            config: ice.clone(),
+            names: names.clone(),
+        });
+    let scene = if opts.scene {
+        Some(SceneHalf {
+            true_arm: ArmModel::new(&s.arm.lengths_mm).map_err(RunError::TrueArm)?,
+            grasp_position_mm: s.grasp.position_mm,
+            grasp_attitude_rad: s.grasp.attitude_rad,
+            sim: SceneSim::from_scenario(s)?,
+            rate_hz: scene_rate,
+            config: ice.clone(),
+            names: names.clone(),
+        })
+    } else {
+        None
+    };
+
+    let (tx, rx) = mpsc::channel();
+    let mut expected = 0;
+    let mut arm_h = None;
+    let mut scene_h = None;
+    let mut failure = None;
+    if let Some(a) = arm {
+        match spawn("arm", stop, &tx, move |stop, tx| a.run(stop, tx)) {
+            Ok(h) => {
+                arm_h = Some(h);
+                expected += 1;
+            }
+            Err(e) => failure = Some(e),
+        }
+    }
+    if let (Some(sc), None) = (scene, &failure) {
+        match spawn("scene", stop, &tx, move |stop, tx| sc.run(stop, tx)) {
+            Ok(h) => {
+                scene_h = Some(h);
+                expected += 1;
+            }
+            Err(e) => failure = Some(e),
+        }
+    }
+    drop(tx);
+    let mut rt_report = None;
+    let mut start_ns = None;
+    for _ in 0..expected {
+        match rx.recv() {
+            Ok(Ok(Ready::Arm { rt })) => rt_report = Some(rt),
+            Ok(Ok(Ready::Scene { start_ns: s0 })) => start_ns = Some(s0),
+            Ok(Err(e)) => {
+                failure.get_or_insert(e);
+            }
+            Err(_) => {
+                failure.get_or_insert(RunError::Thread {
+                    half: "arm or scene",
+                    reason: "ended before start-up finished".into(),
+                });
+            }
+        }
+        if failure.is_some() {
+            break;
+        }
+    }
+    if let Some(e) = failure {
+        stop.store(true, Ordering::Relaxed);
+        let _ = join("arm", arm_h);
+        let _ = join("scene", scene_h);
+        let _ = cleanup::tidy(&ice, &names);
+        return Err(e);
+    }
+
+    log_start(&opts, scene_rate, rt_report.as_ref(), start_ns);
+    let deadline = opts.duration.map(|d| Instant::now() + d);
+    while !stop.load(Ordering::Relaxed) {
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            tracing::info!("duration reached, stopping");
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    stop.store(true, Ordering::Relaxed);
+    let arm = join("arm", arm_h);
+    let scene = join("scene", scene_h);
+    let tidy = cleanup::tidy(&ice, &names);
+    let report = RunReport {
+        arm: arm?,
+        scene: scene?,
+        tidy,
+    };
+    log_end(&report);
+    Ok(report)
+}
+
+fn log_start(opts: &RunOptions, scene_rate: f64, rt: Option<&RtReport>, start_ns: Option<u64>) {
+    let c = &opts.config;
+    let s = &opts.scenario;
+    tracing::info!(
+        "sim-plant pid {} prefix {:?}, scenario {} ({} joints, {} obstacles)",
+        std::process::id(),
+        c.prefix,
+        s.name,
+        s.arm.lengths_mm.len(),
+        s.obstacles.len()
+    );
+    match rt {
+        Some(rt) => tracing::info!(
+            "arm: {} Hz, watchdog {} ms, lag {} ms, transport delay {} ms; rt: {rt}",
+            c.arm.rate_hz,
+            c.arm.watchdog_ms,
+            c.arm.lag_time_constant_ms,
+            c.arm.transport_delay_ms
+        ),
+        None => tracing::info!("arm: off (--no-arm)"),
+    }
+    match start_ns {
+        Some(t0) => tracing::info!(
+            "scene: {scene_rate} Hz, noise {} mm / {} rad, seed {}; scene time 0 = CLOCK_MONOTONIC {t0} ns",
+            s.sensor.noise_mm,
+            s.sensor.noise_rad,
+            s.sensor.seed
+        ),
+        None => tracing::info!("scene: off (--no-scene)"),
+    }
+}
+
+fn log_end(r: &RunReport) {
+    if let Some(a) = &r.arm {
+        let c = &a.counters;
+        tracing::info!(
+            "arm: {} states, {} missed deadlines, commands {} accepted / {} refused, clamped {} position / {} velocity, {} watchdog holds, {} IPC errors",
+            a.states,
+            a.missed_deadlines,
+            c.accepted,
+            c.refused,
+            c.position_clamped,
+            c.velocity_clamped,
+            c.watchdog_holds,
+            a.ipc_errors
+        );
+    }
+    if let Some(s) = &r.scene {
+        let e = &s.summary;
+        let grasp = e
+            .t_grasp_s
+            .map_or_else(|| "no grasp".to_owned(), |t| format!("grasp at {t:.3} s"));
+        tracing::info!(
+            "scene: {} observations to t = {:.3} s, {} missed deadlines; {grasp}, min clearance {:.1} mm, min end-effector to obstacle centre {:.1} mm, {} collisions, {} joint states refused",
+            s.observations,
+            s.end_t_s,
+            s.missed_deadlines,
+            e.min_clearance_mm,
+            e.min_ee_obstacle_mm,
+            e.collisions,
+            e.refused
+        );
+    }
+    tracing::info!("shared memory: {}", r.tidy);
+}

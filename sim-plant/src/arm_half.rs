@@ -1,9 +1,10 @@
 //! The arm thread: its own iceoryx2 node and ports, a [`Periodic`] at `arm.rate_hz`,
 //! one [`ArmSim`] step and one `JointState` per period.
 //!
-//! Per period: wake at the deadline (`now` = wake time, `CLOCK_MONOTONIC` ns), take the
-//! newest `JointCommand` (latest value, never a queue) and offer it, step the arm by
-//! the time since the previous wake, publish the state stamped `now`. Nothing here
+//! Per period: wake at the deadline, take the newest `JointCommand` (latest value,
+//! never a queue), read the clock (`now`, `CLOCK_MONOTONIC` ns), offer the command,
+//! step the arm by the time since the previous period's `now`, publish the state
+//! stamped `now`. Nothing here
 //! allocates or logs per period; the first refusal of each reason and the first IPC
 //! error are logged once.
 
@@ -113,9 +114,12 @@ impl ArmHalf {
         periodic.start_at(last_ns + periodic.period_ns());
         while !stop.load(Ordering::Relaxed) {
             let wake = periodic.wait();
-            let now = wake.woke_ns;
             report.missed_deadlines += wake.missed;
-            match commands.latest() {
+            let received = commands.latest();
+            // Read the clock after the receive: a command stamped between the wake-up
+            // and the receive is then never "in the future".
+            let now = monotonic_ns();
+            match received {
                 Ok(Some(r)) => {
                     if let Err(e) = arm.offer(now, &r.message) {
                         let code = crate::arm::reason_code(e.reason());

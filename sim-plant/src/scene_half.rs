@@ -136,9 +136,11 @@ impl SceneHalf {
         periodic.start_at(start + periodic.period_ns());
         loop {
             let t = now.saturating_sub(start) as f64 / 1e9;
-            match states.latest() {
+            let received = states.latest();
+            match received {
                 Ok(Some(r)) => {
-                    if let Err(e) = evaluator.offer_state(now, &r.message) {
+                    // The clock after the receive: no stamp can be ahead of it.
+                    if let Err(e) = evaluator.offer_state(monotonic_ns(), &r.message) {
                         let code = crate::arm::reason_code(e.reason());
                         if !logged[code] {
                             logged[code] = true;

@@ -44,10 +44,11 @@ fn arm_and_scene_rates_commands_watchdog_and_clean_sigint() {
     let deadline = Instant::now() + Duration::from_secs(20);
     let mut window_end: Option<Instant> = None;
     loop {
-        let now = monotonic_ns();
+        // The clock is read after the receive, so no stamp can be ahead of it.
         if let Some(r) = states.latest().expect("receive") {
             let m = r.message;
-            m.validate(now, &vp, Some(6)).expect("valid joint state");
+            m.validate(monotonic_ns(), &vp, Some(6))
+                .expect("valid joint state");
             if let Some(l) = &last {
                 assert!(m.header.sequence > l.header.sequence, "sequence increases");
             }
@@ -63,7 +64,7 @@ fn arm_and_scene_rates_commands_watchdog_and_clean_sigint() {
         }
         if let Some(r) = obs.latest().expect("receive") {
             let m = r.message;
-            m.validate(now, &vp).expect("valid observation");
+            m.validate(monotonic_ns(), &vp).expect("valid observation");
             assert_eq!(m.obstacle_count, 4);
             obs_first.get_or_insert(m);
             obs_last = Some(m);

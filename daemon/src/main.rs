@@ -1,0 +1,71 @@
+//! `pursuitd`: the Pursuit real-time control daemon (see the library docs).
+
+use std::io::IsTerminal;
+use std::process::ExitCode;
+use std::sync::Arc;
+
+use anyhow::Context;
+use clap::Parser;
+use pursuitd::cli::Args;
+use pursuitd::config::load_settings;
+use pursuitd::scenario::{Algorithm, load_scenario};
+use pursuitd::shared::Shared;
+
+fn main() -> ExitCode {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
+        .init();
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Warn);
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            // Our errors already carry their cause in the text; add only causes
+            // (anyhow contexts) not yet said.
+            let mut msg = String::new();
+            for cause in e.chain() {
+                let c = cause.to_string();
+                if !msg.contains(&c) {
+                    if !msg.is_empty() {
+                        msg.push_str(": ");
+                    }
+                    msg.push_str(&c);
+                }
+            }
+            eprintln!("pursuitd: error: {msg}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> anyhow::Result<()> {
+    let args = Args::parse();
+    let settings = load_settings(args.config.as_deref(), &args.overrides())?;
+    let duration = args.duration()?;
+    let scenario = load_scenario(&args.scenario)?;
+    let algorithm = Algorithm::from_scenario(&scenario, 1.0 / settings.rate_hz)?;
+    let shared = Arc::new(Shared::default());
+    let on_signal = shared.clone();
+    ctrlc::set_handler(move || on_signal.request_stop())
+        .context("installing the SIGINT/SIGTERM handler")?;
+    let report = pursuitd::daemon::run(&settings, &algorithm, duration, shared)?;
+    let s = &report.summary;
+    let tc = s.metric(pursuitd::stats::Metric::TickCompute);
+    let wl = s.metric(pursuitd::stats::Metric::WakeLateness);
+    tracing::info!(
+        "stopped after {} ticks, {} missed deadlines; tick compute p50 {:.1} us p99 {:.1} us; wake lateness p50 {:.1} us p99 {:.1} us",
+        s.ticks,
+        s.missed_deadlines,
+        tc.p50_ns as f64 / 1e3,
+        tc.p99_ns as f64 / 1e3,
+        wl.p50_ns as f64 / 1e3,
+        wl.p99_ns as f64 / 1e3,
+    );
+    for f in &report.files {
+        tracing::info!("wrote {}", f.display());
+    }
+    Ok(())
+}

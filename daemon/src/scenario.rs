@@ -1,0 +1,159 @@
+//! The algorithm's parameters from a scenario (`--scenario NAME|FILE`): arm lengths
+//! and the controller's model of them, joint limits, controller, planner, grasp.
+//! The daemon ignores the scene part (object, obstacles, sensor): it gets those
+//! from observations.
+
+use std::path::{Path, PathBuf};
+
+use pursuit_core::arm::{ArmModel, JointLimits};
+use pursuit_core::pipeline::{
+    Guidance, Observation as CoreObservation, PipelineParams, ScenePlanner,
+};
+use pursuit_core::predict::PredictError;
+use pursuit_core::scenario::{Scenario, ScenarioError, builtin};
+use pursuit_core::{MAX_OBSTACLES, Obstacle, Point, Pose};
+
+/// Why a scenario could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioLoadError {
+    /// Neither a built-in name nor an existing file.
+    #[error("scenario {given:?}: no built-in scenario of that name ({known}) and no such file")]
+    NotFound {
+        /// What was given.
+        given: String,
+        /// The built-in names, comma-separated.
+        known: String,
+    },
+    /// The file could not be read.
+    #[error("scenario file {}: cannot read it: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The scenario was refused (parse error, unknown key, value out of range).
+    #[error("scenario {origin}: {source}")]
+    Invalid {
+        /// `built-in fig12` or `file PATH`.
+        origin: String,
+        /// The scenario's error.
+        source: ScenarioError,
+    },
+    /// The prediction parameters were refused.
+    #[error("scenario {name}: prediction parameters refused: {source}")]
+    Predict {
+        /// The scenario's name.
+        name: String,
+        /// The predictor's error.
+        source: PredictError,
+    },
+}
+
+/// Loads a built-in scenario by name, or a scenario file by path.
+pub fn load_scenario(name_or_path: &str) -> Result<Scenario, ScenarioLoadError> {
+    if let Some(text) = builtin::text(name_or_path) {
+        return Scenario::from_toml(text).map_err(|source| ScenarioLoadError::Invalid {
+            origin: format!("built-in {name_or_path}"),
+            source,
+        });
+    }
+    let path = Path::new(name_or_path);
+    if !path.is_file() {
+        return Err(ScenarioLoadError::NotFound {
+            given: name_or_path.to_owned(),
+            known: builtin::names().collect::<Vec<_>>().join(", "),
+        });
+    }
+    let text = std::fs::read_to_string(path).map_err(|source| ScenarioLoadError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Scenario::from_toml(&text).map_err(|source| ScenarioLoadError::Invalid {
+        origin: format!("file {}", path.display()),
+        source,
+    })
+}
+
+/// What the daemon takes from a scenario.
+#[derive(Debug, Clone)]
+pub struct Algorithm {
+    /// Scenario name.
+    pub name: String,
+    /// The synthetic algorithm's parameters.
+    pub pipeline: PipelineParams,
+    /// The arm's link lengths as the controller's forward kinematics use them.
+    pub arm: ArmModel,
+    /// The link lengths the controller's Jacobian is built from.
+    pub jacobian_arm: ArmModel,
+    /// Joint limits the controller respects (the plant's reported limits are
+    /// enforced on top).
+    pub limits: JointLimits,
+}
+
+impl Algorithm {
+    /// The algorithm of `scenario` for a control step of `dt` s.
+    pub fn from_scenario(scenario: &Scenario, dt: f64) -> Result<Self, ScenarioLoadError> {
+        let sim = scenario
+            .sim_config(dt)
+            .map_err(|source| ScenarioLoadError::Invalid {
+                origin: scenario.name.clone(),
+                source,
+            })?;
+        let alg = Self {
+            name: scenario.name.clone(),
+            pipeline: sim.pipeline,
+            arm: sim.true_arm,
+            jacobian_arm: sim.model_arm,
+            limits: sim.limits,
+        };
+        // Refuse prediction parameters here, not later on the planner thread.
+        alg.planner()?;
+        Ok(alg)
+    }
+
+    /// Joints of the arm.
+    pub fn joints(&self) -> usize {
+        self.arm.joints()
+    }
+
+    /// A fresh control side.
+    pub fn guidance(&self) -> Guidance {
+        Guidance::new(self.pipeline, self.arm, self.jacobian_arm, self.limits)
+    }
+
+    /// A fresh planner side.
+    pub fn planner(&self) -> Result<ScenePlanner, ScenarioLoadError> {
+        ScenePlanner::new(self.pipeline).map_err(|source| ScenarioLoadError::Predict {
+            name: self.name.clone(),
+            source,
+        })
+    }
+}
+
+/// Converts a validated observation for the algorithm (t = stamp / 1e9 s).
+pub fn to_core_observation(v: &pursuit_interface::ValidObservation, out: &mut CoreObservation) {
+    out.t = v.header.stamp_ns as f64 * 1e-9;
+    out.object = v.object_pose.map(|p| Pose::new(p[0], p[1], p[2]));
+    let n = v.obstacle_count.min(MAX_OBSTACLES);
+    for j in 0..n {
+        let o = &v.obstacles[j];
+        out.obstacles[j] = Obstacle::still(Point::new(o.x_mm, o.y_mm), o.radius_mm);
+    }
+    out.count = n;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtin_default_loads_and_unknown_names_list_the_builtins() {
+        let s = load_scenario(builtin::DEFAULT).expect("fig12");
+        let a = Algorithm::from_scenario(&s, 0.001).expect("algorithm");
+        assert_eq!(a.joints(), 6);
+        assert!(a.pipeline.prediction);
+        let e = load_scenario("no-such-scenario").expect_err("unknown");
+        assert!(e.to_string().contains("fig12"), "{e}");
+    }
+}

@@ -1,0 +1,277 @@
+//! The stats/status thread: drains the stats rings into the [`StatsCollector`], logs
+//! the control thread's events (the first rejection of each kind, phase changes,
+//! plant and scene losses), publishes [`DaemonStatus`] at `status_rate_hz` and at
+//! once on every change of phase, connection or loss counters, acts on
+//! [`ControlRequest`]s (stop, hold, resume), and cleans up dead iceoryx2 nodes
+//! whenever a peer is lost.
+//!
+//! It ends when a stop was requested and both producer threads (control, planner)
+//! have ended, after a last drain; it returns the collector for the files on exit.
+
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use iceoryx2::prelude::*;
+use pursuit_interface::daemon_to_client::{
+    LATENCY_SLOTS, STATUS_RT_FIFO, STATUS_RT_MLOCK, STATUS_RT_PINNED,
+};
+use pursuit_interface::{
+    ControlCommand, ControlRequest, DaemonStatus, Header, LatencySummary, SequenceTracker,
+    ServiceNames, Topic, ValidationParams, open_node, publisher, subscriber,
+};
+use tracing::{error, info, warn};
+
+use crate::DaemonError;
+use crate::clock::monotonic_ns;
+use crate::rt::RtReport;
+use crate::shared::{Event, Shared};
+use crate::stats::{Metric, StatsCollector, StatsSummary};
+
+/// How often the status thread wakes to look for changes, requests and events.
+pub const STATUS_POLL: Duration = Duration::from_millis(5);
+/// How long after a stop request the status thread waits for the producers.
+pub const STOP_GRACE: Duration = Duration::from_secs(3);
+
+/// What the status thread needs.
+#[derive(Debug)]
+pub struct StatusSetup {
+    /// iceoryx2 config (prefix set).
+    pub iceoryx2: Config,
+    /// Service names.
+    pub names: ServiceNames,
+    /// Shared counters.
+    pub shared: Arc<Shared>,
+    /// The statistics.
+    pub collector: StatsCollector,
+    /// Events from the control thread.
+    pub events: rtrb::Consumer<Event>,
+    /// Status messages per second.
+    pub status_rate_hz: f64,
+    /// Configured control rate, Hz.
+    pub rate_hz: f64,
+    /// Joints of the arm model.
+    pub joints: usize,
+    /// Acceptance ranges (control requests).
+    pub validation: ValidationParams,
+    /// When the daemon started, monotonic ns (older control requests are ignored).
+    pub started_ns: u64,
+}
+
+/// The `DaemonStatus` flags for what the real-time setup achieved.
+pub fn rt_flags(rt: Option<&RtReport>) -> u32 {
+    let Some(r) = rt else { return 0 };
+    let mut f = 0;
+    if r.fifo {
+        f |= STATUS_RT_FIFO;
+    }
+    if r.mlock {
+        f |= STATUS_RT_MLOCK;
+    }
+    if r.pinned {
+        f |= STATUS_RT_PINNED;
+    }
+    f
+}
+
+/// Fills `status` from the shared counters and the statistics summary.
+pub fn fill_status(
+    status: &mut DaemonStatus,
+    shared: &Shared,
+    summary: &StatsSummary,
+    last_error: &str,
+) {
+    let rl = Ordering::Relaxed;
+    status.phase = shared.phase.load(rl);
+    status.flags = shared.connection_flags.load(rl) | rt_flags(shared.rt.get());
+    status.path = shared.path.load(rl);
+    status.path_obstacle_id = shared.path_obstacle_id.load(rl);
+    status.ticks = shared.ticks.load(rl);
+    status.missed_deadlines = shared.missed_deadlines.load(rl);
+    status.plant_losses = shared.plant_losses.load(rl);
+    status.scene_losses = shared.scene_losses.load(rl);
+    status.phase_transitions = shared.phase_transitions.load(rl);
+    status.error_count = shared.error_count.load(rl);
+    status.rejected = shared.rejected_counts();
+    status.latency = [LatencySummary::default(); LATENCY_SLOTS];
+    for m in Metric::ALL {
+        let s = summary.metric(m);
+        status.latency[m.index()] = LatencySummary {
+            count: s.count,
+            p50_ns: s.p50_ns,
+            p99_ns: s.p99_ns,
+            p999_ns: s.p999_ns,
+            max_ns: s.max_ns,
+        };
+    }
+    status.set_last_error(last_error);
+}
+
+/// What makes a status message due at once when it changes.
+fn change_key(shared: &Shared) -> (u32, u32, u64, u64, u32) {
+    let rl = Ordering::Relaxed;
+    (
+        shared.phase.load(rl),
+        shared.connection_flags.load(rl),
+        shared.plant_losses.load(rl),
+        shared.scene_losses.load(rl),
+        shared.path.load(rl),
+    )
+}
+
+fn log_event(e: &Event, last_error: &mut String) {
+    let text = e.to_string();
+    match e {
+        Event::PlantLost { .. } | Event::SceneStale { .. } | Event::UnusableCommand => {
+            warn!("{text}");
+            *last_error = text;
+        }
+        Event::Io { .. } => {
+            error!("{text}");
+            *last_error = text;
+        }
+        Event::Rejected { .. } => {
+            warn!("{text} (first of its kind; further ones are only counted)");
+            *last_error = text;
+        }
+        _ => info!("{text}"),
+    }
+}
+
+fn cleanup_dead_nodes(node: &Node<ipc::Service>, why: &str) {
+    let c = node.try_cleanup_dead_nodes();
+    if c.cleanups > 0 || c.failed_cleanups > 0 {
+        info!(
+            "{why}: cleaned up {} dead iceoryx2 node(s), {} failed",
+            c.cleanups, c.failed_cleanups
+        );
+    }
+}
+
+/// Runs the status thread; returns the collector once the daemon stops.
+pub fn run_status_thread(mut s: StatusSetup) -> Result<StatsCollector, DaemonError> {
+    let node = open_node::<ipc::Service>(&s.iceoryx2, "pursuitd-status")
+        .map_err(|e| DaemonError::ipc("status thread", e))?;
+    let status_pub = publisher::<_, DaemonStatus>(&node, &s.names)
+        .map_err(|e| DaemonError::ipc("status thread", e))?;
+    let control_sub = subscriber::<_, ControlRequest>(&node, &s.names)
+        .map_err(|e| DaemonError::ipc("status thread", e))?;
+    let pid = std::process::id();
+    let mut status = DaemonStatus {
+        pid,
+        joint_count: s.joints as u32,
+        rate_hz: s.rate_hz,
+        ..DaemonStatus::default()
+    };
+    let mut seq = 0u64;
+    let period = Duration::from_secs_f64(1.0 / s.status_rate_hz);
+    let mut next_status = Instant::now();
+    let mut last_key = change_key(&s.shared);
+    let mut losses = (0u64, 0u64);
+    let mut last_error = String::new();
+    let mut rt_logged = false;
+    let mut control_seq = SequenceTracker::new();
+    let mut control_rejections_logged = [false; 16];
+    let mut summary = s.collector.summary();
+    let mut stop_seen: Option<Instant> = None;
+
+    loop {
+        while let Ok(e) = s.events.pop() {
+            log_event(&e, &mut last_error);
+        }
+        if !rt_logged {
+            if let Some(r) = s.shared.rt.get() {
+                rt_logged = true;
+                if r.all_ok() {
+                    info!("real-time setup: {r}");
+                } else {
+                    warn!("real-time setup partly refused, running on without it: {r}");
+                    s.shared
+                        .error_count
+                        .fetch_add(r.errors.len() as u64, Ordering::Relaxed);
+                    last_error = format!("real-time setup: {r}");
+                }
+            }
+        }
+        let now = monotonic_ns();
+        if let Ok(Some(r)) = control_sub.latest() {
+            let req = r.message;
+            if req.header.stamp_ns >= s.started_ns {
+                let checked = req
+                    .validate(now, &s.validation)
+                    .and_then(|c| control_seq.accept(&req.header).map(|_| c));
+                match checked {
+                    Ok(ControlCommand::Stop) => {
+                        info!("stop requested by client {}", req.header.source_id);
+                        s.shared.request_stop();
+                    }
+                    Ok(ControlCommand::Hold) => {
+                        info!("hold requested by client {}", req.header.source_id);
+                        s.shared.hold_requested.store(true, Ordering::Relaxed);
+                    }
+                    Ok(ControlCommand::Resume) => {
+                        info!("resume requested by client {}", req.header.source_id);
+                        s.shared.hold_requested.store(false, Ordering::Relaxed);
+                    }
+                    Err(rej) => {
+                        s.shared.count_rejection(rej.reason());
+                        let seen = &mut control_rejections_logged[rej.reason().index()];
+                        if !*seen {
+                            *seen = true;
+                            let e = Event::Rejected {
+                                topic: Topic::Control,
+                                rejection: rej,
+                            };
+                            log_event(&e, &mut last_error);
+                        }
+                    }
+                }
+            }
+        }
+        let rl = Ordering::Relaxed;
+        let now_losses = (
+            s.shared.plant_losses.load(rl),
+            s.shared.scene_losses.load(rl),
+        );
+        if now_losses != losses {
+            losses = now_losses;
+            cleanup_dead_nodes(&node, "peer lost");
+        }
+        let key = change_key(&s.shared);
+        s.collector.drain();
+        let due = Instant::now() >= next_status;
+        if due {
+            summary = s.collector.summary();
+            next_status += period;
+            if next_status < Instant::now() {
+                next_status = Instant::now() + period;
+            }
+        }
+        if due || key != last_key {
+            last_key = key;
+            seq += 1;
+            fill_status(&mut status, &s.shared, &summary, &last_error);
+            status.header = Header::new(pid, seq, monotonic_ns());
+            if let Err(e) = status_pub.send(&status) {
+                warn!("status: {e}");
+            }
+        }
+        if s.shared.stopping() {
+            let since = *stop_seen.get_or_insert_with(Instant::now);
+            if s.collector.producers_gone() || since.elapsed() > STOP_GRACE {
+                break;
+            }
+        }
+        std::thread::sleep(STATUS_POLL);
+    }
+    s.collector.drain();
+    while let Ok(e) = s.events.pop() {
+        log_event(&e, &mut last_error);
+    }
+    summary = s.collector.summary();
+    fill_status(&mut status, &s.shared, &summary, &last_error);
+    seq += 1;
+    status.header = Header::new(pid, seq, monotonic_ns());
+    let _ = status_pub.send(&status);
+    Ok(s.collector)
+}

@@ -275,3 +275,59 @@ pub fn run_status_thread(mut s: StatusSetup) -> Result<StatsCollector, DaemonErr
     let _ = status_pub.send(&status);
     Ok(s.collector)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rt::RtConfig;
+    use crate::stats::{StatsConfig, TickRecord, stats_channels};
+    use pursuit_interface::daemon_to_client::{STATUS_PLANT_CONNECTED, STATUS_SCENE_CONNECTED};
+    use pursuit_interface::{Phase, RejectReason};
+
+    #[test]
+    fn status_carries_counters_flags_latencies_and_refused_rt_steps() {
+        let shared = Shared::default();
+        shared
+            .phase
+            .store(Phase::Tracking as u32, Ordering::Relaxed);
+        shared.connection_flags.store(
+            STATUS_PLANT_CONNECTED | STATUS_SCENE_CONNECTED,
+            Ordering::Relaxed,
+        );
+        shared.ticks.store(1234, Ordering::Relaxed);
+        shared.plant_losses.store(2, Ordering::Relaxed);
+        shared.path.store(2, Ordering::Relaxed);
+        shared.count_rejection(RejectReason::StampTooOld);
+        let refused = RtReport {
+            requested: RtConfig::default(),
+            fifo: false,
+            mlock: true,
+            pinned: false,
+            slack: true,
+            errors: Vec::new(),
+        };
+        shared.rt.set(refused).expect("first set");
+        let (mut t, _p, mut c) = stats_channels(&StatsConfig::default()).expect("stats");
+        for i in 0..100 {
+            let mut r = TickRecord::new(i);
+            r.tick_compute_ns = 10_000 + i;
+            t.push(r);
+        }
+        c.drain();
+        let mut st = DaemonStatus::default();
+        fill_status(&mut st, &shared, &c.summary(), "plant lost");
+        assert_eq!(st.phase, Phase::Tracking as u32);
+        assert_eq!(
+            st.flags,
+            STATUS_PLANT_CONNECTED | STATUS_SCENE_CONNECTED | STATUS_RT_MLOCK,
+            "FIFO refused: flag clear"
+        );
+        assert_eq!((st.ticks, st.plant_losses, st.path), (1234, 2, 2));
+        assert_eq!(st.rejected_for(RejectReason::StampTooOld), 1);
+        let tc = st.latency[Metric::TickCompute.index()];
+        assert_eq!(tc.count, 100);
+        assert!((10_000..=10_200).contains(&tc.p50_ns), "{tc:?}");
+        assert_eq!(st.last_error(), Ok("plant lost"));
+        assert_eq!(rt_flags(None), 0);
+    }
+}

@@ -1,5 +1,6 @@
 //! The `pursuit` command's library: everything the binary does, callable from tests.
 
+pub mod bench;
 pub mod plot;
 pub mod predict_cmd;
 pub mod reproduce;

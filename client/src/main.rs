@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use pursuit_client::{predict_cmd, reproduce};
+use pursuit_client::{bench, predict_cmd, reproduce};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -33,6 +33,11 @@ enum Command {
     },
     /// Predict the path of a body from observed points (CSV `x,y` per line).
     Predict(predict_cmd::PredictArgs),
+    /// Measure tick, wake-up, IPC and planner figures against this machine's floor and the alternatives.
+    Bench(bench::BenchArgs),
+    /// The echo peer of `pursuit bench` (started by it).
+    #[command(hide = true)]
+    BenchPeer(bench::peer::PeerArgs),
 }
 
 fn main() -> ExitCode {
@@ -69,5 +74,7 @@ fn run(cli: Cli) -> Result<()> {
             print!("{}", predict_cmd::execute(&args)?);
             Ok(())
         }
+        Command::Bench(args) => bench::execute(&args),
+        Command::BenchPeer(args) => bench::peer::execute(&args),
     }
 }

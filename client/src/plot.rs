@@ -6,7 +6,8 @@
 //! [`Kind::Line`] (one polyline), [`Kind::Points`] (dots), [`Kind::Circles`]
 //! (centre and radius in data units, e.g. obstacles) and [`Kind::Polylines`]
 //! (several polylines in one colour, e.g. arm snapshots). Labelled series appear
-//! in the legend.
+//! in the legend. [`Figure::log_x`] puts the x axis on a log10 scale (for
+//! percentile curves in HdrHistogram style).
 //!
 //! ```no_run
 //! use pursuit_client::plot::{Figure, palette};
@@ -120,6 +121,9 @@ pub struct Figure {
     pub y_range: Option<(f64, f64)>,
     /// Legend corner.
     pub legend: Legend,
+    /// Logarithmic (base 10) x axis: non-positive x values are dropped, ticks are
+    /// labelled with the values themselves (1, 10, 100, ...).
+    pub log_x: bool,
     /// The series, drawn in order.
     pub series: Vec<Series>,
 }
@@ -142,6 +146,7 @@ impl Figure {
             size: (800, 600),
             y_range: None,
             legend: Legend::UpperLeft,
+            log_x: false,
             series: Vec::new(),
         }
     }
@@ -161,6 +166,12 @@ impl Figure {
     /// Fixes the y range (ignored with equal aspect).
     pub fn y_range(mut self, y0: f64, y1: f64) -> Self {
         self.y_range = Some((y0, y1));
+        self
+    }
+
+    /// Logarithmic x axis.
+    pub fn log_x(mut self, on: bool) -> Self {
+        self.log_x = on;
         self
     }
 
@@ -248,6 +259,35 @@ impl Figure {
 
     /// Writes the figure as SVG to `path`.
     pub fn write_svg(&self, path: &Path) -> Result<(), PlotError> {
+        if !self.log_x {
+            return self.draw(path, false);
+        }
+        // Draw log10(x) on a linear axis, labelled with 10^tick.
+        let mut lin = self.clone();
+        lin.log_x = false;
+        let lg = |p: &[(f64, f64)]| -> Vec<(f64, f64)> {
+            p.iter()
+                .filter(|(x, _)| *x > 0.0)
+                .map(|&(x, y)| (x.log10(), y))
+                .collect()
+        };
+        for s in &mut lin.series {
+            s.kind = match &s.kind {
+                Kind::Line(p) => Kind::Line(lg(p)),
+                Kind::Points(p) => Kind::Points(lg(p)),
+                Kind::Polylines(ls) => Kind::Polylines(ls.iter().map(|l| lg(l)).collect()),
+                Kind::Circles(c) => Kind::Circles(
+                    c.iter()
+                        .filter(|((x, _), _)| *x > 0.0)
+                        .map(|&((x, y), r)| ((x.log10(), y), r))
+                        .collect(),
+                ),
+            };
+        }
+        lin.draw(path, true)
+    }
+
+    fn draw(&self, path: &Path, pow10_labels: bool) -> Result<(), PlotError> {
         let (x0, x1, y0, y1) = self.ranges().ok_or_else(|| PlotError::Empty {
             path: path.to_path_buf(),
         })?;
@@ -264,12 +304,13 @@ impl Figure {
             .y_label_area_size(Y_LABEL_AREA)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(|e| err(&e))?;
-        chart
-            .configure_mesh()
-            .x_desc(&self.x_label)
-            .y_desc(&self.y_label)
-            .draw()
-            .map_err(|e| err(&e))?;
+        let pow10 = |v: &f64| pow10_label(*v);
+        let mut mesh = chart.configure_mesh();
+        mesh.x_desc(&self.x_label).y_desc(&self.y_label);
+        if pow10_labels {
+            mesh.x_label_formatter(&pow10);
+        }
+        mesh.draw().map_err(|e| err(&e))?;
         for s in &self.series {
             let color = s.color.plotters();
             let style = ShapeStyle::from(&color).stroke_width(2);
@@ -323,6 +364,20 @@ impl Figure {
         }
         root.present().map_err(|e| err(&e))?;
         Ok(())
+    }
+}
+
+/// The label of a log10 axis tick at `v`: `10^v` at whole decades (an integer
+/// from 1 up), none between.
+fn pow10_label(v: f64) -> String {
+    if (v - v.round()).abs() > 1e-9 {
+        return String::new();
+    }
+    let x = 10f64.powf(v.round());
+    if v >= 0.0 {
+        format!("{}", x.round())
+    } else {
+        format!("{x}")
     }
 }
 
@@ -381,6 +436,28 @@ mod tests {
         let h = f64::from(600 - 2 * MARGIN - X_LABEL_AREA - CAPTION);
         assert!(((x1 - x0) / w - (y1 - y0) / h).abs() < 1e-9);
         assert!(x0 < 0.0 && x1 > 100.0 && y0 < 0.0 && y1 > 1.0);
+    }
+
+    #[test]
+    fn log_x_labels_decades_and_drops_non_positive_x() {
+        let dir = temp_dir("logx");
+        let path = dir.join("f.svg");
+        let mut fig = Figure::new("log", "1/(1-p)", "us").log_x(true);
+        fig.line(
+            "curve",
+            palette(0),
+            vec![(0.0, 1.0), (1.0, 1.0), (1000.0, 5.0)],
+        );
+        fig.write_svg(&path).expect("writes");
+        let svg = std::fs::read_to_string(&path).expect("reads");
+        let labels: Vec<&str> = svg.lines().map(str::trim).collect();
+        for decade in ["1", "10", "100", "1000"] {
+            assert!(labels.contains(&decade), "no label {decade}");
+        }
+        assert_eq!(pow10_label(2.0), "100");
+        assert_eq!(pow10_label(-1.0), "0.1");
+        assert_eq!(pow10_label(0.5), "");
+        std::fs::remove_dir_all(dir).expect("cleans up");
     }
 
     #[test]

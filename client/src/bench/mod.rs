@@ -1,0 +1,370 @@
+//! `pursuit bench [--json] [--quick] [--out DIR]`: how close Pursuit comes to what
+//! this machine allows and how far ahead it is of what a user would pick instead,
+//! each as a ratio measured side by side in the same run (issue 5).
+//!
+//! | section | ours | against | module |
+//! |---|---|---|---|
+//! | `tick` | `Tracker::tick` at 4, 16, 64 obstacles | the naive tick (heap `DMatrix`, SVD pseudo-inverse, dense projector) at 4 | [`tick`], [`naive`] |
+//! | `wake` | the daemon's loop timing at 1 kHz | the bare deadline-sleep loop, same RT settings | [`wake`] |
+//! | `ipc` | iceoryx2 `JointCommand` -> `JointState` round trip | the same bytes over UDS and UDP; iceoryx2 bare ping-pong (floor) | [`ipc`], [`link`], [`peer`] |
+//! | `planner` | `ScenePlanner` observe + plan, 5/17/65 bodies, 40/200 points | (absolute) | [`planner`] |
+//!
+//! Not yet measured (they need the daemon process): `rate` and `memory`; they are
+//! absent from the output, not faked.
+//!
+//! ## JSON (`--json`): one object
+//! ```text
+//! {
+//!   "tick":    { "obstacles_4":  {"p50_ns", "p99_ns"}, "obstacles_16": {..}, "obstacles_64": {..},
+//!                "naive_4": {"p50_ns", "p99_ns"},
+//!                "vs_naive": ours/naive p50 at 4 obstacles, "vs_naive_p99": the same at p99 },
+//!   "wake":    { "ours":  {"p50_us", "p99_us", "p999_us", "max_us"}, "floor": {..},
+//!                "vs_floor_p99", "vs_floor_p999" },
+//!   "ipc":     { "iceoryx2": {"p50_us", "p99_us", "p999_us", "max_us"}, "uds": {..}, "udp": {..},
+//!                "floor": {..}, "vs_uds_p99", "vs_udp_p99", "vs_floor_p99" },
+//!   "planner": { "bodies_5_hist_40": {"p50_us", "p99_us"}, "bodies_5_hist_200", "bodies_17_hist_40",
+//!                "bodies_17_hist_200", "bodies_65_hist_40", "bodies_65_hist_200" },
+//!   "meta":    { "quick", "pid", "tick": {"ticks", "vs_naive_basis"}, "wake": {"rate_hz", "seconds_each",
+//!                "samples": {"ours", "floor"}, "missed": {"ours", "floor"}, "rt"},
+//!                "ipc": {"rate_hz", "seconds_each", "samples": {transport: n}, "lost": {transport: n},
+//!                "rt", "polling"}, "planner": {"updates"}, "figures": [paths] }
+//! }
+//! ```
+//! Every figure outside `meta` is a finite positive number (ratios are `ours / other`:
+//! lower is better). `meta` holds counts (which may be 0) and descriptions.
+
+pub mod figure;
+pub mod ipc;
+pub mod link;
+pub mod naive;
+pub mod peer;
+pub mod planner;
+pub mod stats;
+pub mod tick;
+pub mod wake;
+pub mod wire;
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use serde_json::{Map, Value, json};
+
+use stats::{Summary, ratio, us};
+
+/// Arguments of `pursuit bench`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchArgs {
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Short runs (the whole bench in well under a minute).
+    #[arg(long)]
+    pub quick: bool,
+    /// Write the percentile figures (SVG) and bench.json into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// How long each section runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plan {
+    /// Short runs.
+    pub quick: bool,
+    /// Ticks timed per case.
+    pub ticks: usize,
+    /// Wake: time of each loop (floor, ours).
+    pub wake_each: Duration,
+    /// Ipc: time of each transport.
+    pub ipc_each: Duration,
+    /// Planner updates timed per case.
+    pub planner_updates: usize,
+}
+
+impl Plan {
+    /// `--quick`: about 20 s in all.
+    pub fn quick() -> Self {
+        Self {
+            quick: true,
+            ticks: 20_000,
+            wake_each: Duration::from_secs(2),
+            ipc_each: Duration::from_secs(2),
+            planner_updates: 40,
+        }
+    }
+
+    /// The full bench: about 90 s.
+    pub fn full() -> Self {
+        Self {
+            quick: false,
+            ticks: 200_000,
+            wake_each: Duration::from_secs(10),
+            ipc_each: Duration::from_secs(10),
+            planner_updates: 400,
+        }
+    }
+}
+
+/// Everything one bench run measured.
+#[derive(Debug, Clone)]
+pub struct BenchReport {
+    /// The plan it ran.
+    pub plan: Plan,
+    /// Tick compute.
+    pub tick: tick::TickResult,
+    /// Wake-up lateness.
+    pub wake: wake::WakeResult,
+    /// Round trips per transport, in [`link::Transport::ALL`] order.
+    pub ipc: Vec<ipc::IpcRun>,
+    /// Planner update times.
+    pub planner: Vec<planner::PlannerCase>,
+    /// Figures written.
+    pub figures: Vec<PathBuf>,
+}
+
+/// Runs every section; the ipc peer is `exe` (normally this very binary).
+pub fn run(plan: Plan, exe: &Path, out: Option<&Path>) -> Result<BenchReport> {
+    let tick = tick::run(plan.ticks);
+    let planner = planner::run(plan.planner_updates);
+    let wake = wake::run(plan.wake_each).context("wake section")?;
+    let ipc = ipc::run(plan.ipc_each, exe).context("ipc section")?;
+    let mut report = BenchReport {
+        plan,
+        tick,
+        wake,
+        ipc,
+        planner,
+        figures: Vec::new(),
+    };
+    if let Some(dir) = out {
+        report.figures.push(figure::percentiles(
+            dir,
+            "wake_latency.svg",
+            "Wake-up lateness at 1 kHz",
+            &[
+                ("ours (daemon loop)", &report.wake.ours),
+                ("floor (bare deadline sleep)", &report.wake.floor),
+            ],
+        )?);
+        let curves: Vec<(&str, &hdrhistogram::Histogram<u64>)> = report
+            .ipc
+            .iter()
+            .map(|r| (label(r.transport), &r.rtt))
+            .collect();
+        report.figures.push(figure::percentiles(
+            dir,
+            "ipc_round_trip.svg",
+            "Command to joint-state round trip at 1 kHz",
+            &curves,
+        )?);
+        let path = dir.join("bench.json");
+        std::fs::write(&path, serde_json::to_string_pretty(&report.to_json())?)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(report)
+}
+
+fn label(t: link::Transport) -> &'static str {
+    match t {
+        link::Transport::Iceoryx2 => "iceoryx2 (ours)",
+        link::Transport::Uds => "Unix datagram socket",
+        link::Transport::Udp => "UDP loopback",
+        link::Transport::Floor => "iceoryx2 bare ping-pong (floor)",
+    }
+}
+
+/// `pursuit bench`: runs and prints.
+pub fn execute(args: &BenchArgs) -> Result<()> {
+    let plan = if args.quick {
+        Plan::quick()
+    } else {
+        Plan::full()
+    };
+    let exe = std::env::current_exe().context("locating the pursuit binary for the echo peer")?;
+    let report = run(plan, &exe, args.out.as_deref())?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report.to_json())?);
+    } else {
+        print!("{}", report.table());
+    }
+    Ok(())
+}
+
+impl BenchReport {
+    fn ipc_summary(&self, t: link::Transport) -> Summary {
+        self.ipc
+            .iter()
+            .find(|r| r.transport == t)
+            .map_or_else(|| Summary::of(&stats::histogram()), |r| Summary::of(&r.rtt))
+    }
+
+    /// The ratios, in table order: (key, value, target).
+    pub fn ratios(&self) -> Vec<(&'static str, f64, &'static str)> {
+        use link::Transport::*;
+        let (wo, wf) = (Summary::of(&self.wake.ours), Summary::of(&self.wake.floor));
+        let ice = self.ipc_summary(Iceoryx2);
+        vec![
+            ("tick.vs_naive (p50)", self.tick.vs_naive(), "<= 0.1"),
+            ("tick.vs_naive_p99", self.tick.vs_naive_p99(), ""),
+            ("wake.vs_floor_p99", ratio(wo.p99, wf.p99), "<= 1.2"),
+            ("wake.vs_floor_p999", ratio(wo.p999, wf.p999), ""),
+            (
+                "ipc.vs_uds_p99",
+                ratio(ice.p99, self.ipc_summary(Uds).p99),
+                "<= 0.33",
+            ),
+            (
+                "ipc.vs_udp_p99",
+                ratio(ice.p99, self.ipc_summary(Udp).p99),
+                "",
+            ),
+            (
+                "ipc.vs_floor_p99",
+                ratio(ice.p99, self.ipc_summary(Floor).p99),
+                "<= 1.5",
+            ),
+        ]
+    }
+
+    /// The JSON object of the module doc.
+    pub fn to_json(&self) -> Value {
+        let r = self.ratios();
+        let mut tick = Map::new();
+        for (n, s) in &self.tick.ours {
+            tick.insert(format!("obstacles_{n}"), s.json_ns());
+        }
+        tick.insert("naive_4".into(), self.tick.naive_4.json_ns());
+        tick.insert("vs_naive".into(), json!(r[0].1));
+        tick.insert("vs_naive_p99".into(), json!(r[1].1));
+        let mut ipc = Map::new();
+        for t in link::Transport::ALL {
+            ipc.insert(t.name().into(), self.ipc_summary(t).json_us4());
+        }
+        ipc.insert("vs_uds_p99".into(), json!(r[4].1));
+        ipc.insert("vs_udp_p99".into(), json!(r[5].1));
+        ipc.insert("vs_floor_p99".into(), json!(r[6].1));
+        let mut planner = Map::new();
+        for c in &self.planner {
+            planner.insert(c.key(), c.update.json_us2());
+        }
+        let per_transport = |f: &dyn Fn(&ipc::IpcRun) -> u64| -> Value {
+            Value::Object(
+                self.ipc
+                    .iter()
+                    .map(|r| (r.transport.name().to_string(), json!(f(r))))
+                    .collect(),
+            )
+        };
+        json!({
+            "tick": tick,
+            "wake": {
+                "ours": Summary::of(&self.wake.ours).json_us4(),
+                "floor": Summary::of(&self.wake.floor).json_us4(),
+                "vs_floor_p99": r[2].1,
+                "vs_floor_p999": r[3].1,
+            },
+            "ipc": ipc,
+            "planner": planner,
+            "meta": {
+                "quick": self.plan.quick,
+                "pid": std::process::id(),
+                "tick": {"ticks": self.tick.naive_4.count, "vs_naive_basis": "p50"},
+                "wake": {
+                    "rate_hz": wake::RATE_HZ,
+                    "seconds_each": self.plan.wake_each.as_secs_f64(),
+                    "samples": {"ours": self.wake.ours.len(), "floor": self.wake.floor.len()},
+                    "missed": {"ours": self.wake.missed.0, "floor": self.wake.missed.1},
+                    "rt": self.wake.rt.to_string(),
+                },
+                "ipc": {
+                    "rate_hz": ipc::RATE_HZ,
+                    "seconds_each": self.plan.ipc_each.as_secs_f64(),
+                    "samples": per_transport(&|r| r.rtt.len()),
+                    "lost": per_transport(&|r| r.lost),
+                    "rt": self.ipc.first().map(|r| r.rt.clone()).unwrap_or_default(),
+                    "polling": format!(
+                        "peer (SCHED_FIFO {}, own CPU) spins on a non-blocking receive from {} us before each ping is due; bench (daemon RT settings, own CPU) spins {} us after each send, then polls every {} us, gives up at {} us",
+                        peer::PEER_FIFO_PRIORITY, peer::LEAD_NS / 1000,
+                        ipc::SPIN_NS / 1000, ipc::SLEEP_POLL_NS / 1000, ipc::GIVE_UP_NS / 1000
+                    ),
+                },
+                "planner": {"updates": self.plan.planner_updates},
+                "figures": self.figures.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+                "not_measured": ["rate", "memory"],
+            }
+        })
+    }
+
+    /// The printed table: ratios first, then each section.
+    pub fn table(&self) -> String {
+        let mut s = String::new();
+        let mode = if self.plan.quick { " (quick)" } else { "" };
+        let _ = writeln!(
+            s,
+            "pursuit bench{mode}: ratios are ours / other, lower is better"
+        );
+        let _ = writeln!(s, "{:<24} {:>10}  target", "ratio", "value");
+        for (k, v, target) in self.ratios() {
+            let _ = writeln!(s, "{k:<24} {v:>10.3}  {target}");
+        }
+        let _ = writeln!(s, "\ntick compute (ns)         p50       p99");
+        for (n, t) in &self.tick.ours {
+            let _ = writeln!(s, "ours, {n:>2} obstacles   {:>9.0} {:>9.0}", t.p50, t.p99);
+        }
+        let nv = &self.tick.naive_4;
+        let _ = writeln!(s, "naive, 4 obstacles   {:>9.0} {:>9.0}", nv.p50, nv.p99);
+        let row = |s: &mut String, name: &str, x: &Summary| {
+            let _ = writeln!(
+                s,
+                "{name:<32} {:>8.1} {:>8.1} {:>8.1} {:>8.1}",
+                us(x.p50),
+                us(x.p99),
+                us(x.p999),
+                us(x.max)
+            );
+        };
+        let _ = writeln!(
+            s,
+            "\nwake-up lateness at 1 kHz (us)        p50      p99    p99.9      max"
+        );
+        row(&mut s, "ours (daemon loop)", &Summary::of(&self.wake.ours));
+        row(
+            &mut s,
+            "floor (bare deadline sleep)",
+            &Summary::of(&self.wake.floor),
+        );
+        let _ = writeln!(s, "  rt: {}", self.wake.rt);
+        let _ = writeln!(
+            s,
+            "\nround trip at 1 kHz (us)              p50      p99    p99.9      max"
+        );
+        for r in &self.ipc {
+            row(&mut s, label(r.transport), &Summary::of(&r.rtt));
+        }
+        if let Some(r) = self.ipc.first() {
+            let _ = writeln!(
+                s,
+                "  sender rt: {}; peer: SCHED_FIFO {}, own CPU",
+                r.rt,
+                peer::PEER_FIFO_PRIORITY
+            );
+        }
+        let _ = writeln!(s, "\nplanner update (us)          p50       p99");
+        for c in &self.planner {
+            let _ = writeln!(
+                s,
+                "{:>2} bodies, {:>3} points  {:>9.1} {:>9.1}",
+                c.bodies,
+                c.history_points,
+                us(c.update.p50),
+                us(c.update.p99)
+            );
+        }
+        let _ = writeln!(s, "\nnot measured yet (need the daemon): rate, memory");
+        for f in &self.figures {
+            let _ = writeln!(s, "figure: {}", f.display());
+        }
+        s
+    }
+}

@@ -1,0 +1,95 @@
+//! `pursuit bench --quick --json` runs to the end and reports every key of
+//! issue 5 that does not need the daemon, each figure finite and positive.
+//! (Values belong to the benchmark, not to this test.) It also leaves no
+//! shared-memory file of its prefixes behind.
+
+use serde_json::Value;
+use std::process::Command;
+
+fn figure(v: &Value, path: &str) -> f64 {
+    let mut cur = v;
+    for k in path.split('.') {
+        cur = cur
+            .get(k)
+            .unwrap_or_else(|| panic!("missing key {path} (at {k}) in {v}"));
+    }
+    let x = cur
+        .as_f64()
+        .unwrap_or_else(|| panic!("{path} is not a number: {cur}"));
+    assert!(x.is_finite() && x > 0.0, "{path} = {x}");
+    x
+}
+
+#[test]
+fn quick_bench_reports_every_key() {
+    let dir = std::env::temp_dir().join(format!("pursuit-bench-quick-{}", std::process::id()));
+    let t0 = std::time::Instant::now();
+    let out = Command::new(env!("CARGO_BIN_EXE_pursuit"))
+        .args(["bench", "--quick", "--json", "--out"])
+        .arg(&dir)
+        .output()
+        .expect("runs pursuit");
+    let elapsed = t0.elapsed();
+    assert!(
+        out.status.success(),
+        "pursuit bench failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(elapsed.as_secs() < 60, "--quick took {elapsed:?}");
+    let v: Value = serde_json::from_slice(&out.stdout).expect("one JSON object on stdout");
+
+    let mut keys = Vec::new();
+    for n in ["obstacles_4", "obstacles_16", "obstacles_64", "naive_4"] {
+        for p in ["p50_ns", "p99_ns"] {
+            keys.push(format!("tick.{n}.{p}"));
+        }
+    }
+    keys.push("tick.vs_naive".into());
+    let four = ["p50_us", "p99_us", "p999_us", "max_us"];
+    for n in ["ours", "floor"] {
+        keys.extend(four.iter().map(|p| format!("wake.{n}.{p}")));
+    }
+    keys.push("wake.vs_floor_p99".into());
+    keys.push("wake.vs_floor_p999".into());
+    for n in ["iceoryx2", "uds", "udp", "floor"] {
+        keys.extend(four.iter().map(|p| format!("ipc.{n}.{p}")));
+    }
+    for r in ["vs_uds_p99", "vs_udp_p99", "vs_floor_p99"] {
+        keys.push(format!("ipc.{r}"));
+    }
+    for b in [5, 17, 65] {
+        for h in [40, 200] {
+            for p in ["p50_us", "p99_us"] {
+                keys.push(format!("planner.bodies_{b}_hist_{h}.{p}"));
+            }
+        }
+    }
+    for k in &keys {
+        figure(&v, k);
+    }
+
+    for f in ["wake_latency.svg", "ipc_round_trip.svg", "bench.json"] {
+        let p = dir.join(f);
+        let text = std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        assert!(!text.is_empty(), "{} is empty", p.display());
+    }
+    // Each ipc prefix (`bench{pid}{transport}`) is cleaned up afterwards.
+    let pid = v
+        .pointer("/meta/pid")
+        .and_then(Value::as_u64)
+        .expect("meta.pid");
+    let prefixes: Vec<String> = ["iceoryx2", "uds", "udp", "floor"]
+        .iter()
+        .map(|t| format!("bench{pid}{t}_"))
+        .collect();
+    let leftovers: Vec<String> = std::fs::read_dir("/dev/shm")
+        .map(|d| {
+            d.filter_map(Result::ok)
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| prefixes.iter().any(|p| n.starts_with(p)))
+                .collect()
+        })
+        .unwrap_or_default();
+    assert!(leftovers.is_empty(), "left in /dev/shm: {leftovers:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use pursuit_client::{predict_cmd, reproduce, run, status, stop};
+use pursuit_client::{bench, predict_cmd, reproduce, run, status, stop};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -41,6 +41,11 @@ enum Command {
     Status(status::StatusArgs),
     /// Ask the running daemon to stop, and wait until it has.
     Stop(stop::StopArgs),
+    /// Measure tick, wake-up, IPC and planner figures against this machine's floor and the alternatives.
+    Bench(bench::BenchArgs),
+    /// The echo peer of `pursuit bench` (started by it).
+    #[command(hide = true)]
+    BenchPeer(bench::peer::PeerArgs),
 }
 
 fn main() -> ExitCode {
@@ -83,5 +88,7 @@ fn run(cli: Cli) -> Result<()> {
             println!("{}", stop::execute(&args)?);
             Ok(())
         }
+        Command::Bench(args) => bench::execute(&args),
+        Command::BenchPeer(args) => bench::peer::execute(&args),
     }
 }

@@ -13,9 +13,17 @@ use std::time::{Duration, Instant};
 /// --workspace` builds them (each of those packages has an integration test).
 pub fn bin_dir() -> PathBuf {
     let exe = std::env::current_exe().expect("current exe");
-    let dir = exe.parent().and_then(Path::parent).expect("target/<profile>").to_path_buf();
+    let dir = exe
+        .parent()
+        .and_then(Path::parent)
+        .expect("target/<profile>")
+        .to_path_buf();
     for b in ["pursuit", "pursuitd", "sim-plant"] {
-        assert!(dir.join(b).exists(), "{b} not found in {}: run `cargo test --release --workspace` (it builds every binary)", dir.display());
+        assert!(
+            dir.join(b).exists(),
+            "{b} not found in {}: run `cargo test --release --workspace` (it builds every binary)",
+            dir.display()
+        );
     }
     dir
 }
@@ -28,14 +36,23 @@ pub fn bin(name: &str) -> PathBuf {
 /// A prefix no other test (or run) uses: `sys_<pid>_<tag>_<n>`.
 pub fn prefix(tag: &str) -> String {
     static N: AtomicUsize = AtomicUsize::new(0);
-    format!("sys_{}_{tag}_{}", std::process::id(), N.fetch_add(1, Ordering::Relaxed))
+    format!(
+        "sys_{}_{tag}_{}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    )
 }
 
 /// The files in /dev/shm that belong to `prefix` (iceoryx2 names them `<prefix>_...`).
 pub fn shm_files(prefix: &str) -> Vec<String> {
     let start = format!("{prefix}_");
     std::fs::read_dir("/dev/shm")
-        .map(|d| d.filter_map(Result::ok).map(|e| e.file_name().to_string_lossy().into_owned()).filter(|n| n.starts_with(&start)).collect())
+        .map(|d| {
+            d.filter_map(Result::ok)
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n.starts_with(&start))
+                .collect()
+        })
         .unwrap_or_default()
 }
 
@@ -65,7 +82,10 @@ impl Proc {
             .stderr(err)
             .spawn()
             .unwrap_or_else(|e| panic!("start {name}: {e}"));
-        Proc { name: name.to_string(), child }
+        Proc {
+            name: name.to_string(),
+            child,
+        }
     }
 
     pub fn pid(&self) -> i32 {
@@ -122,8 +142,16 @@ pub fn temp_dir(tag: &str) -> PathBuf {
 
 /// Runs `pursuit` with `args` to completion and returns (status, stdout, stderr).
 pub fn pursuit(args: &[&str]) -> (std::process::ExitStatus, String, String) {
-    let out = Command::new(bin("pursuit")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().expect("run pursuit");
-    (out.status, String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+    let out = Command::new(bin("pursuit"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run pursuit");
+    (
+        out.status,
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 /// `pursuit status --json --prefix P` as JSON, if a daemon answers.

@@ -191,20 +191,27 @@ impl Tracker {
         let (mut command, mut clamped) = self.limits.clamp_step(q, &dq, dt);
         if self.params.contact_margin_mm >= 0.0 && !obstacles.is_empty() {
             let margin = self.params.contact_margin_mm;
-            let now = link_clearances(&self.model.frames(q), obstacles);
+            let now = link_clearances(&frames, obstacles);
+            // No point of the arm moves further than sum |dq_i| * reach in a step:
+            // obstacles farther than that from every link cannot be reached, and
+            // then the step needs no check at all.
+            let reach = self.model.reach();
+            let may_touch = |cmd: &Joints| {
+                let travel = (cmd - q).abs().sum() * reach;
+                now[..obstacles.len().min(MAX_OBSTACLES)].iter().any(|c| c - travel < margin)
+            };
             let mut scale = 1.0;
             for _ in 0..5 {
+                if !may_touch(&command) {
+                    break;
+                }
                 let next = link_clearances(&self.model.frames(&command), obstacles);
                 if !guard_violated(&now, &next, obstacles.len(), margin) {
                     break;
                 }
                 scale *= 0.5;
                 clamped = true;
-                command = if scale < 0.06 {
-                    self.hold(q)
-                } else {
-                    self.limits.clamp_step(q, &(dq * scale), dt).0
-                };
+                command = if scale < 0.06 { self.hold(q) } else { self.limits.clamp_step(q, &(dq * scale), dt).0 };
             }
         }
         let velocity = if dt > 0.0 {

@@ -198,7 +198,9 @@ impl Tracker {
             let reach = self.model.reach();
             let may_touch = |cmd: &Joints| {
                 let travel = (cmd - q).abs().sum() * reach;
-                now[..obstacles.len().min(MAX_OBSTACLES)].iter().any(|c| c - travel < margin)
+                now[..obstacles.len().min(MAX_OBSTACLES)]
+                    .iter()
+                    .any(|c| c - travel < margin)
             };
             let mut scale = 1.0;
             for _ in 0..5 {
@@ -211,7 +213,11 @@ impl Tracker {
                 }
                 scale *= 0.5;
                 clamped = true;
-                command = if scale < 0.06 { self.hold(q) } else { self.limits.clamp_step(q, &(dq * scale), dt).0 };
+                command = if scale < 0.06 {
+                    self.hold(q)
+                } else {
+                    self.limits.clamp_step(q, &(dq * scale), dt).0
+                };
             }
         }
         let velocity = if dt > 0.0 {

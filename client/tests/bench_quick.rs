@@ -1,7 +1,10 @@
 //! `pursuit bench --quick --json` runs to the end and reports every key of
-//! issue 5 that does not need the daemon, each figure finite and positive.
-//! (Values belong to the benchmark, not to this test.) It also leaves no
-//! shared-memory file of its prefixes behind.
+//! issue 5, each figure finite and positive (the `rate` counts `missed`,
+//! `missed_pct` and `max_hz` finite and >= 0: 0 is a legitimate result), and
+//! `meta.not_measured` is gone. (Values belong to the benchmark, not to this test.)
+//! It also leaves no shared-memory file of its prefixes behind. The `rate` and
+//! `memory` sections start the real `pursuitd` and `sim-plant` from the target
+//! directory: build them first (`cargo build --release --workspace`).
 
 use serde_json::Value;
 use std::process::Command;
@@ -17,6 +20,16 @@ fn figure(v: &Value, path: &str) -> f64 {
         .as_f64()
         .unwrap_or_else(|| panic!("{path} is not a number: {cur}"));
     assert!(x.is_finite() && x > 0.0, "{path} = {x}");
+    x
+}
+
+fn count(v: &Value, path: &str) -> f64 {
+    let x = v
+        .pointer(&format!("/{}", path.replace('.', "/")))
+        .unwrap_or_else(|| panic!("missing key {path} in {v}"))
+        .as_f64()
+        .unwrap_or_else(|| panic!("{path} is not a number"));
+    assert!(x.is_finite() && x >= 0.0, "{path} = {x}");
     x
 }
 
@@ -64,9 +77,27 @@ fn quick_bench_reports_every_key() {
             }
         }
     }
+    for hz in [1000, 2000, 5000, 10000] {
+        keys.push(format!("rate.hz_{hz}.ticks"));
+        count(&v, &format!("rate.hz_{hz}.missed"));
+        let pct = count(&v, &format!("rate.hz_{hz}.missed_pct"));
+        assert!(pct <= 100.0, "rate.hz_{hz}.missed_pct = {pct}");
+    }
+    let max_hz = count(&v, "rate.max_hz");
+    assert!(
+        [0.0, 1000.0, 2000.0, 5000.0, 10000.0].contains(&max_hz),
+        "rate.max_hz = {max_hz} is none of the rates run"
+    );
+    for k in ["daemon_rss_mib", "daemon_rss_last_mib", "samples"] {
+        keys.push(format!("memory.{k}"));
+    }
     for k in &keys {
         figure(&v, k);
     }
+    assert!(
+        v.pointer("/meta/not_measured").is_none(),
+        "every section is measured now"
+    );
 
     for f in ["wake_latency.svg", "ipc_round_trip.svg", "bench.json"] {
         let p = dir.join(f);
@@ -78,10 +109,11 @@ fn quick_bench_reports_every_key() {
         .pointer("/meta/pid")
         .and_then(Value::as_u64)
         .expect("meta.pid");
-    let prefixes: Vec<String> = ["iceoryx2", "uds", "udp", "floor"]
+    let mut prefixes: Vec<String> = ["iceoryx2", "uds", "udp", "floor"]
         .iter()
         .map(|t| format!("bench{pid}{t}_"))
         .collect();
+    prefixes.push(format!("bench_rate_{pid}_"));
     let leftovers: Vec<String> = std::fs::read_dir("/dev/shm")
         .map(|d| {
             d.filter_map(Result::ok)

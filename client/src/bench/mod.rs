@@ -8,9 +8,8 @@
 //! | `wake` | the daemon's loop timing at 1 kHz | the bare deadline-sleep loop, same RT settings | [`wake`] |
 //! | `ipc` | iceoryx2 `JointCommand` -> `JointState` round trip | the same bytes over UDS and UDP; iceoryx2 bare ping-pong (floor) | [`ipc`], [`link`], [`peer`] |
 //! | `planner` | `ScenePlanner` observe + plan, 5/17/65 bodies, 40/200 points | (absolute) | [`planner`] |
-//!
-//! Not yet measured (they need the daemon process): `rate` and `memory`; they are
-//! absent from the output, not faked.
+//! | `rate` | the real `pursuitd` + `sim-plant` at 1, 2, 5, 10 kHz: missed deadlines | (absolute; `max_hz` within 0.1 %) | [`rate`] |
+//! | `memory` | the daemon's resident set during the 1 kHz `rate` run | (absolute) | [`memory`] |
 //!
 //! ## JSON (`--json`): one object
 //! ```text
@@ -24,21 +23,30 @@
 //!                "floor": {..}, "vs_uds_p99", "vs_udp_p99", "vs_floor_p99" },
 //!   "planner": { "bodies_5_hist_40": {"p50_us", "p99_us"}, "bodies_5_hist_200", "bodies_17_hist_40",
 //!                "bodies_17_hist_200", "bodies_65_hist_40", "bodies_65_hist_200" },
+//!   "rate":    { "hz_1000": {"ticks", "missed", "missed_pct"}, "hz_2000", "hz_5000", "hz_10000",
+//!                "max_hz" },
+//!   "memory":  { "daemon_rss_mib": max of the samples, "daemon_rss_last_mib", "samples": count },
 //!   "meta":    { "quick", "pid", "tick": {"ticks", "vs_naive_basis"}, "wake": {"rate_hz", "seconds_each",
 //!                "samples": {"ours", "floor"}, "missed": {"ours", "floor"}, "rt"},
 //!                "ipc": {"rate_hz", "seconds_each", "samples": {transport: n}, "lost": {transport: n},
-//!                "rt", "polling"}, "planner": {"updates"}, "figures": [paths] }
+//!                "rt", "polling"}, "planner": {"updates"}, "rate": {"seconds_each",
+//!                "max_missed_pct", "rt", "stops": {hz: [daemon, plant]}},
+//!                "memory": {"rate_hz", "samples_mib": [..]}, "figures": [paths] }
 //! }
 //! ```
 //! Every figure outside `meta` is a finite positive number (ratios are `ours / other`:
-//! lower is better). `meta` holds counts (which may be 0) and descriptions.
+//! lower is better), except the `rate` counts `missed`, `missed_pct` and `max_hz`,
+//! which are legitimately 0 (no deadline missed; no rate within 0.1 %). `meta` holds
+//! counts (which may be 0) and descriptions.
 
 pub mod figure;
 pub mod ipc;
 pub mod link;
+pub mod memory;
 pub mod naive;
 pub mod peer;
 pub mod planner;
+pub mod rate;
 pub mod stats;
 pub mod tick;
 pub mod wake;
@@ -80,10 +88,12 @@ pub struct Plan {
     pub ipc_each: Duration,
     /// Planner updates timed per case.
     pub planner_updates: usize,
+    /// Rate: time of each rate's daemon run.
+    pub rate_each: Duration,
 }
 
 impl Plan {
-    /// `--quick`: about 20 s in all.
+    /// `--quick`: about 30 s in all.
     pub fn quick() -> Self {
         Self {
             quick: true,
@@ -91,10 +101,11 @@ impl Plan {
             wake_each: Duration::from_secs(2),
             ipc_each: Duration::from_secs(2),
             planner_updates: 40,
+            rate_each: Duration::from_secs(2),
         }
     }
 
-    /// The full bench: about 90 s.
+    /// The full bench: about 2 minutes.
     pub fn full() -> Self {
         Self {
             quick: false,
@@ -102,6 +113,7 @@ impl Plan {
             wake_each: Duration::from_secs(10),
             ipc_each: Duration::from_secs(10),
             planner_updates: 400,
+            rate_each: Duration::from_secs(5),
         }
     }
 }
@@ -119,6 +131,8 @@ pub struct BenchReport {
     pub ipc: Vec<ipc::IpcRun>,
     /// Planner update times.
     pub planner: Vec<planner::PlannerCase>,
+    /// The daemon at each rate, and its resident set.
+    pub rate: rate::RateResult,
     /// Figures written.
     pub figures: Vec<PathBuf>,
 }
@@ -129,12 +143,14 @@ pub fn run(plan: Plan, exe: &Path, out: Option<&Path>) -> Result<BenchReport> {
     let planner = planner::run(plan.planner_updates);
     let wake = wake::run(plan.wake_each).context("wake section")?;
     let ipc = ipc::run(plan.ipc_each, exe).context("ipc section")?;
+    let rate = rate::run(plan.rate_each, out).context("rate section")?;
     let mut report = BenchReport {
         plan,
         tick,
         wake,
         ipc,
         planner,
+        rate,
         figures: Vec::new(),
     };
     if let Some(dir) = out {
@@ -248,6 +264,17 @@ impl BenchReport {
         for c in &self.planner {
             planner.insert(c.key(), c.update.json_us2());
         }
+        let mut rate = Map::new();
+        let mut stops = Map::new();
+        for r in &self.rate.runs {
+            rate.insert(
+                format!("hz_{}", r.hz),
+                json!({"ticks": r.ticks, "missed": r.missed, "missed_pct": r.missed_pct()}),
+            );
+            stops.insert(r.hz.to_string(), json!(r.stops));
+        }
+        rate.insert("max_hz".into(), json!(self.rate.max_hz()));
+        let mem = &self.rate.memory;
         let per_transport = |f: &dyn Fn(&ipc::IpcRun) -> u64| -> Value {
             Value::Object(
                 self.ipc
@@ -266,6 +293,12 @@ impl BenchReport {
             },
             "ipc": ipc,
             "planner": planner,
+            "rate": rate,
+            "memory": {
+                "daemon_rss_mib": mem.max_mib(),
+                "daemon_rss_last_mib": mem.last_mib(),
+                "samples": mem.samples_mib.len(),
+            },
             "meta": {
                 "quick": self.plan.quick,
                 "pid": std::process::id(),
@@ -290,8 +323,14 @@ impl BenchReport {
                     ),
                 },
                 "planner": {"updates": self.plan.planner_updates},
+                "rate": {
+                    "seconds_each": self.rate.seconds_each,
+                    "max_missed_pct": rate::MAX_MISSED_PCT,
+                    "rt": self.rate.rt,
+                    "stops": stops,
+                },
+                "memory": {"rate_hz": rate::MEMORY_RATE_HZ, "samples_mib": mem.samples_mib},
                 "figures": self.figures.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-                "not_measured": ["rate", "memory"],
             }
         })
     }
@@ -299,6 +338,7 @@ impl BenchReport {
     /// The printed table: ratios first, then each section.
     pub fn table(&self) -> String {
         let mut s = String::new();
+        let mem = &self.rate.memory;
         let mode = if self.plan.quick { " (quick)" } else { "" };
         let _ = writeln!(
             s,
@@ -361,7 +401,36 @@ impl BenchReport {
                 us(c.update.p99)
             );
         }
-        let _ = writeln!(s, "\nnot measured yet (need the daemon): rate, memory");
+        let _ = writeln!(
+            s,
+            "\ndaemon rate (pursuitd + sim-plant, {:.0} s each)   ticks   missed  missed %",
+            self.rate.seconds_each
+        );
+        for r in &self.rate.runs {
+            let _ = writeln!(
+                s,
+                "{:>6} Hz {:>40} {:>8} {:>9.3}",
+                r.hz,
+                r.ticks,
+                r.missed,
+                r.missed_pct()
+            );
+        }
+        let _ = writeln!(
+            s,
+            "max_hz (at most {} % missed): {}   daemon rt: {}",
+            rate::MAX_MISSED_PCT,
+            self.rate.max_hz(),
+            self.rate.rt
+        );
+        let _ = writeln!(
+            s,
+            "\ndaemon resident set at {} Hz: max {:.1} MiB, last {:.1} MiB ({} samples)",
+            rate::MEMORY_RATE_HZ,
+            mem.max_mib(),
+            mem.last_mib(),
+            mem.samples_mib.len()
+        );
         for f in &self.figures {
             let _ = writeln!(s, "figure: {}", f.display());
         }

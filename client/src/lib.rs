@@ -1,6 +1,7 @@
 //! The `pursuit` command's library: everything the binary does, callable from tests.
 
 pub mod bench;
+pub mod check_plant;
 pub mod plot;
 pub mod predict_cmd;
 pub mod reproduce;

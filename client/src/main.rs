@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use pursuit_client::{bench, predict_cmd, reproduce, run, status, stop};
+use pursuit_client::{bench, check_plant, predict_cmd, reproduce, run, status, stop};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -43,6 +43,8 @@ enum Command {
     Stop(stop::StopArgs),
     /// Measure tick, wake-up, IPC and planner figures against this machine's floor and the alternatives.
     Bench(bench::BenchArgs),
+    /// Check the plant attached to a prefix against docs/interface.md, clause by clause (no daemon may run).
+    CheckPlant(check_plant::CheckPlantArgs),
     /// The echo peer of `pursuit bench` (started by it).
     #[command(hide = true)]
     BenchPeer(bench::peer::PeerArgs),
@@ -89,6 +91,7 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Bench(args) => bench::execute(&args),
+        Command::CheckPlant(args) => check_plant::execute(&args),
         Command::BenchPeer(args) => bench::peer::execute(&args),
     }
 }

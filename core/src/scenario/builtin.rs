@@ -29,6 +29,11 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "fig12",
         include_str!("../../../config/scenarios/fig12.toml"),
     ),
+    ("arm8", include_str!("../../../config/scenarios/arm8.toml")),
+    (
+        "lagged",
+        include_str!("../../../config/scenarios/lagged.toml"),
+    ),
 ];
 
 /// The default scenario of `pursuit run`, `pursuitd` and `sim-plant`.

@@ -1,0 +1,129 @@
+//! The Python plant (`plants/python/plant.py`, iceoryx2 0.10.0 from PyPI) against the
+//! contract: `pursuit check-plant` passes against it, and pursuitd grasps in fig12
+//! with it while `sim-plant --no-arm` provides the scene.
+//!
+//! Needs the virtual environment `.venv-plant` (`.ci/run` makes it:
+//! `python3 -m venv .venv-plant && .venv-plant/bin/pip install -r
+//! plants/python/requirements.txt`). Without it the tests are skipped with a message,
+//! unless `CI=true`, where they fail.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use common::Proc;
+
+fn python() -> Option<PathBuf> {
+    let py = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".venv-plant/bin/python");
+    if py.exists() {
+        return Some(py);
+    }
+    let ci = std::env::var("CI").is_ok_and(|v| v == "true");
+    assert!(
+        !ci,
+        "CI=true but {} is missing: .ci/run must create the venv (python3 -m venv .venv-plant && .venv-plant/bin/pip install -r plants/python/requirements.txt)",
+        py.display()
+    );
+    eprintln!(
+        "SKIPPED: {} not found; create it with `python3 -m venv .venv-plant && .venv-plant/bin/pip install -r plants/python/requirements.txt`",
+        py.display()
+    );
+    None
+}
+
+fn start_python_plant(py: &PathBuf, prefix: &str, log: &std::path::Path) -> Proc {
+    let out = std::fs::File::create(log).expect("log file");
+    let err = out.try_clone().expect("log file");
+    let child = Command::new(py)
+        .args(["plants/python/plant.py", "--prefix", prefix])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdin(Stdio::null())
+        .stdout(out)
+        .stderr(err)
+        .spawn()
+        .expect("start plant.py");
+    Proc {
+        name: "plant.py".into(),
+        child,
+    }
+}
+
+/// Gives the interpreter time to start (check-plant itself waits up to 3 s more for
+/// the first joint state).
+fn wait_for_plant() {
+    std::thread::sleep(Duration::from_millis(1000));
+}
+
+#[test]
+fn check_plant_passes_against_the_python_plant() {
+    let Some(py) = python() else { return };
+    let prefix = common::prefix("pycheck");
+    let dir = common::temp_dir("pycheck");
+    let mut plant = start_python_plant(&py, &prefix, &dir.join("plant.log"));
+    wait_for_plant();
+    let (status, stdout, stderr) = common::pursuit(&["check-plant", "--json", "--prefix", &prefix]);
+    let log = std::fs::read_to_string(dir.join("plant.log")).unwrap_or_default();
+    assert!(
+        status.success(),
+        "check-plant failed against plant.py: {stdout} {stderr}\nplant log:\n{log}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&stdout).expect("json");
+    assert_eq!(v["passed"], true, "{v:#}");
+    assert_eq!(v["clauses"].as_array().map(Vec::len), Some(8), "{v:#}");
+    assert!(
+        plant.stop(Duration::from_secs(5)).success(),
+        "plant.py exit"
+    );
+    let log = std::fs::read_to_string(dir.join("plant.log")).unwrap_or_default();
+    assert!(log.contains("stopped after"), "clean stop: {log}");
+    common::remove_shm(&prefix);
+}
+
+#[test]
+fn daemon_grasps_in_fig12_with_the_python_plant() {
+    let Some(py) = python() else { return };
+    let prefix = common::prefix("pygrasp");
+    let dir = common::temp_dir("pygrasp");
+    let mut plant = start_python_plant(&py, &prefix, &dir.join("plant.log"));
+    let mut daemon = Proc::start(
+        "pursuitd",
+        &["--prefix", &prefix, "--scenario", "fig12"],
+        &dir.join("daemon.log"),
+    );
+    let mut scene = Proc::start(
+        "sim-plant",
+        &["--no-arm", "--prefix", &prefix, "--scenario", "fig12"],
+        &dir.join("scene.log"),
+    );
+    let out = dir.join("run");
+    let (status, stdout, stderr) = common::pursuit(&[
+        "run",
+        "--attach",
+        "--json",
+        "--prefix",
+        &prefix,
+        "--scenario",
+        "fig12",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert!(daemon.stop(Duration::from_secs(5)).success(), "pursuitd");
+    assert!(scene.stop(Duration::from_secs(5)).success(), "sim-plant");
+    assert!(plant.stop(Duration::from_secs(5)).success(), "plant.py");
+    assert!(status.success(), "pursuit run --attach failed: {stderr}");
+    let v: serde_json::Value =
+        serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("run --json: {e}: {stdout}"));
+    assert_eq!(v["grasped"], true, "not grasped with plant.py: {v}");
+    assert_eq!(v["collisions"].as_u64(), Some(0), "{v}");
+    let t = v["t_grasp_s"].as_f64().expect("t_grasp_s");
+    let s = pursuit_client::scenarios::load("fig12").expect("fig12");
+    assert!(t <= s.duration_s, "grasp at {t} s");
+    // sim-plant ran without its arm: the joint states came from plant.py.
+    let log = std::fs::read_to_string(dir.join("plant.log")).unwrap_or_default();
+    assert!(log.contains("stopped after"), "plant.py log: {log}");
+    eprintln!("fig12 with plant.py: grasped at {t} s via {}", v["path"]);
+    common::remove_shm(&prefix);
+    let _ = std::fs::remove_dir_all(&dir);
+}

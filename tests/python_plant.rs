@@ -127,3 +127,57 @@ fn daemon_grasps_in_fig12_with_the_python_plant() {
     common::remove_shm(&prefix);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// docs/interface.md section 5: a plant speaking protocol version 0 is refused by the
+/// daemon, which names both versions in its status and never commands it.
+#[test]
+fn daemon_refuses_a_plant_of_another_protocol_version() {
+    let Some(py) = python() else { return };
+    let prefix = common::prefix("pyver");
+    let dir = common::temp_dir("pyver");
+    let log = dir.join("plant.log");
+    let out = std::fs::File::create(&log).expect("log file");
+    let err = out.try_clone().expect("log file");
+    let child = Command::new(&py)
+        .args([
+            "plants/python/plant.py",
+            "--prefix",
+            &prefix,
+            "--protocol-version",
+            "0",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdin(Stdio::null())
+        .stdout(out)
+        .stderr(err)
+        .spawn()
+        .expect("start plant.py");
+    let mut plant = Proc {
+        name: "plant.py".into(),
+        child,
+    };
+    let mut daemon = Proc::start("pursuitd", &["--prefix", &prefix], &dir.join("daemon.log"));
+    let v = common::poll(Duration::from_secs(15), || {
+        common::status(&prefix).filter(|v| {
+            v["counters"]["rejected"]["protocol_version"]
+                .as_u64()
+                .is_some_and(|n| n > 100)
+        })
+    })
+    .expect("the daemon counts protocol_version rejections");
+    assert_eq!(v["plant_connected"], false, "{v}");
+    assert_eq!(v["phase"], "waiting", "{v}");
+    let e = v["last_error"].as_str().expect("last_error");
+    assert!(
+        e.contains("protocol version 0") && e.contains("expected 1"),
+        "names both versions: {e}"
+    );
+    assert!(daemon.stop(Duration::from_secs(5)).success(), "pursuitd");
+    assert!(plant.stop(Duration::from_secs(5)).success(), "plant.py");
+    let text = std::fs::read_to_string(&log).unwrap_or_default();
+    assert!(
+        text.contains("0 commands refused"),
+        "the daemon never commanded the mismatched plant: {text}"
+    );
+    common::remove_shm(&prefix);
+}

@@ -303,6 +303,7 @@ def latest(subscriber):
 
 
 def main():
+    global PROTOCOL_VERSION
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--prefix", default="pursuit", help="service prefix [pursuit]")
     ap.add_argument(
@@ -313,7 +314,14 @@ def main():
     ap.add_argument("--rate-hz", type=float, default=1000.0, help="JointState rate, Hz [1000]")
     ap.add_argument("--watchdog-ms", type=float, default=10.0, help="command watchdog, ms [10]")
     ap.add_argument("--duration", type=float, default=None, help="exit after this many seconds")
+    ap.add_argument(
+        "--protocol-version",
+        type=int,
+        default=PROTOCOL_VERSION,
+        help="pretend to speak another protocol version (to see what a mismatched plant sees) [1]",
+    )
     a = ap.parse_args()
+    PROTOCOL_VERSION = a.protocol_version
     if not 10.0 <= a.rate_hz <= 10000.0:
         raise SystemExit(f"plant.py: --rate-hz {a.rate_hz}: must be in [10, 10000]")
     if not 1.0 <= a.watchdog_ms <= 1000.0:

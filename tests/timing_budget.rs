@@ -2,6 +2,13 @@
 //! 0-1, a bounded CPU load added by the test itself, 10 s at 1 kHz: at most 1 %
 //! missed deadlines and a tick compute p99 under 50 us. The budgets are generous on
 //! purpose (the precise figures belong to `pursuit bench` and the README).
+//!
+//! This VM now and then stalls as a whole for ~100 ms (both vCPUs; seen by every
+//! process at once). The daemon cannot keep deadlines the machine does not keep, so
+//! a bare deadline sleeper (`pursuitd::timing::floor_loop`, what cyclictest
+//! measures) runs beside it at the same priority, and the deadlines the floor
+//! missed too are not held against the daemon: the budget is 1 % of the ticks plus
+//! the floor's own misses.
 
 mod common;
 

@@ -174,3 +174,190 @@ pub fn poll<T>(timeout: Duration, mut f: impl FnMut() -> Option<T>) -> Option<T>
     }
     None
 }
+
+// ---------------------------------------------------------------------------
+// Fault tests (issue 4): the test process on the prefix's services.
+
+use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, Mutex};
+
+pub use pursuitd::clock::monotonic_ns;
+
+/// The iceoryx2 service type every process uses.
+pub type Ipc = iceoryx2::prelude::ipc::Service;
+
+/// Service names and iceoryx2 config of `prefix` (iceoryx2 defaults, as the daemon
+/// and the plant use when their config names no iceoryx2 file).
+pub fn ipc_config(prefix: &str) -> (pursuit_interface::ServiceNames, iceoryx2::prelude::Config) {
+    let names = pursuit_interface::ServiceNames::new(prefix).expect("prefix");
+    let config = pursuit_interface::iceoryx2_config(&names, None).expect("iceoryx2 config");
+    (names, config)
+}
+
+/// One received sample: the receive time (CLOCK_MONOTONIC ns) and the message.
+pub type Rec<T> = (u64, T);
+
+/// A thread that subscribes to `T`'s service on a prefix and records every sample it
+/// receives, polling every `poll` (samples published faster than that may be
+/// superseded: latest-value QoS with one slot per publisher).
+pub struct Recorder<T: pursuit_interface::Message> {
+    stop: Arc<AtomicBool>,
+    data: Arc<Mutex<Vec<Rec<T>>>>,
+    handle: Option<std::thread::JoinHandle<()>>,
+}
+
+impl<T: pursuit_interface::Message> Recorder<T> {
+    /// Starts recording; returns once the subscriber exists.
+    pub fn start(prefix: &str, poll: Duration) -> Self {
+        let stop = Arc::new(AtomicBool::new(false));
+        let data = Arc::new(Mutex::new(Vec::with_capacity(100_000)));
+        let (tx, rx) = std::sync::mpsc::channel();
+        let (s, d, p) = (stop.clone(), data.clone(), prefix.to_owned());
+        let handle = std::thread::spawn(move || {
+            let (names, config) = ipc_config(&p);
+            let node =
+                pursuit_interface::open_node::<Ipc>(&config, &format!("test-rec-{}", T::TOPIC))
+                    .expect("recorder node");
+            let sub = pursuit_interface::subscriber::<Ipc, T>(&node, &names).expect("subscriber");
+            let _ = tx.send(());
+            while !s.load(Ordering::Relaxed) {
+                loop {
+                    match sub.inner().receive() {
+                        Ok(Some(sample)) => {
+                            let m = *sample.payload();
+                            d.lock().expect("recorder lock").push((monotonic_ns(), m));
+                        }
+                        Ok(None) => break,
+                        Err(e) => panic!("receive on {}: {e:?}", T::TOPIC),
+                    }
+                }
+                std::thread::sleep(poll);
+            }
+        });
+        rx.recv_timeout(Duration::from_secs(10))
+            .expect("recorder started");
+        Recorder {
+            stop,
+            data,
+            handle: Some(handle),
+        }
+    }
+
+    /// A copy of everything recorded so far.
+    pub fn snapshot(&self) -> Vec<Rec<T>> {
+        self.data.lock().expect("recorder lock").clone()
+    }
+
+    /// Waits up to `timeout` for a recorded sample (received after `after_ns`) that
+    /// satisfies `f`; returns it.
+    pub fn wait_for(
+        &self,
+        timeout: Duration,
+        after_ns: u64,
+        mut f: impl FnMut(&T) -> bool,
+    ) -> Option<Rec<T>> {
+        let t0 = Instant::now();
+        let mut from = 0;
+        while t0.elapsed() < timeout {
+            {
+                let d = self.data.lock().expect("recorder lock");
+                if let Some(r) = d[from..].iter().find(|(t, m)| *t >= after_ns && f(m)) {
+                    return Some(*r);
+                }
+                from = d.len();
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        None
+    }
+
+    /// Stops the thread (dropping its port and node) and returns the record.
+    pub fn finish(mut self) -> Vec<Rec<T>> {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(h) = self.handle.take() {
+            h.join().expect("recorder thread");
+        }
+        self.snapshot()
+    }
+}
+
+impl<T: pursuit_interface::Message> Drop for Recorder<T> {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+/// The daemon's phase in a status message.
+pub fn phase_of(s: &pursuit_interface::DaemonStatus) -> Option<pursuit_interface::Phase> {
+    pursuit_interface::Phase::from_u32(s.phase)
+}
+
+/// Whether a status says the plant is connected.
+pub fn plant_connected(s: &pursuit_interface::DaemonStatus) -> bool {
+    s.flags & pursuit_interface::daemon_to_client::STATUS_PLANT_CONNECTED != 0
+}
+
+/// Whether a ground truth's evaluation says the object is grasped.
+pub fn grasped(g: &pursuit_interface::GroundTruth) -> bool {
+    g.evaluation.flags & pursuit_interface::scene_to_client::EVAL_GRASPED != 0
+}
+
+/// Starts the daemon on `prefix`, logging into `dir/<log>`.
+pub fn daemon(prefix: &str, dir: &Path, log: &str) -> Proc {
+    Proc::start("pursuitd", &["--prefix", prefix], &dir.join(log))
+}
+
+/// Starts the arm half only (`sim-plant --no-scene`).
+pub fn arm(prefix: &str, dir: &Path, log: &str) -> Proc {
+    Proc::start(
+        "sim-plant",
+        &["--prefix", prefix, "--no-scene"],
+        &dir.join(log),
+    )
+}
+
+/// Starts the scene half only (`sim-plant --no-arm`).
+pub fn scene(prefix: &str, dir: &Path, log: &str) -> Proc {
+    Proc::start(
+        "sim-plant",
+        &["--prefix", prefix, "--no-arm"],
+        &dir.join(log),
+    )
+}
+
+/// SIGKILL, then reap; returns CLOCK_MONOTONIC ns just before the signal.
+pub fn kill9(p: &mut Proc) -> u64 {
+    let t = monotonic_ns();
+    p.signal(nix::sys::signal::Signal::SIGKILL);
+    let _ = p.child.wait();
+    t
+}
+
+/// The prefix's iceoryx2 nodes as (alive, dead, other).
+pub fn node_states(prefix: &str) -> (usize, usize, usize) {
+    use iceoryx2::prelude::{CallbackProgression, Node, NodeState};
+    let (_, config) = ipc_config(prefix);
+    let mut n = (0, 0, 0);
+    let _ = Node::<Ipc>::list(&config, |s| {
+        match s {
+            NodeState::Alive(_) => n.0 += 1,
+            NodeState::Dead(_) => n.1 += 1,
+            _ => n.2 += 1,
+        }
+        CallbackProgression::Continue
+    });
+    n
+}
+
+/// The log file's text.
+pub fn log_text(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap_or_default()
+}
+
+/// ms from ns.
+pub fn ms(ns: u64) -> f64 {
+    ns as f64 / 1e6
+}

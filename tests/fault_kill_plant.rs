@@ -32,9 +32,9 @@ fn plant_killed_during_tracking_is_detected_commanded_nothing_and_resumed() {
     let states = Recorder::<JointState>::start(&prefix, Duration::from_micros(500));
     let truth = Recorder::<GroundTruth>::start(&prefix, Duration::from_millis(2));
 
-    let mut d = common::daemon(&prefix, &dir, "d.log");
-    let mut a = common::arm(&prefix, &dir, "a1.log");
-    let mut s = common::scene(&prefix, &dir, "s.log");
+    let mut d = common::daemon(&prefix, &dir, "d.log", &[]);
+    let mut a = common::arm(&prefix, &dir, "a1.log", &[]);
+    let mut s = common::scene(&prefix, &dir, "s.log", &[]);
 
     let tracking = status.wait_for(Duration::from_secs(20), 0, |m| {
         common::phase_of(m) == Some(Phase::Tracking)
@@ -80,7 +80,7 @@ fn plant_killed_during_tracking_is_detected_commanded_nothing_and_resumed() {
         "daemon died"
     );
     let restart_ns = common::monotonic_ns();
-    let mut a2 = common::arm(&prefix, &dir, "a2.log");
+    let mut a2 = common::arm(&prefix, &dir, "a2.log", &[]);
     let new_pid = a2.pid() as u32;
 
     let resumed = status
@@ -147,6 +147,10 @@ fn plant_killed_during_tracking_is_detected_commanded_nothing_and_resumed() {
             common::log_text(&dir.join("s.log"))
         )
     });
+    assert!(
+        g.1.evaluation.grasp_stamp_ns > restart_ns,
+        "grasped before the plant was restarted"
+    );
     eprintln!(
         "grasped at scene time {:.2} s",
         ms(g.1.evaluation.grasp_stamp_ns - g.1.evaluation.scenario_start_ns) / 1e3

@@ -305,25 +305,33 @@ pub fn grasped(g: &pursuit_interface::GroundTruth) -> bool {
     g.evaluation.flags & pursuit_interface::scene_to_client::EVAL_GRASPED != 0
 }
 
-/// Starts the daemon on `prefix`, logging into `dir/<log>`.
-pub fn daemon(prefix: &str, dir: &Path, log: &str) -> Proc {
-    Proc::start("pursuitd", &["--prefix", prefix], &dir.join(log))
+fn with<'a>(base: &[&'a str], extra: &[&'a str]) -> Vec<&'a str> {
+    base.iter().chain(extra).copied().collect()
+}
+
+/// Starts the daemon on `prefix` with `extra` arguments, logging into `dir/<log>`.
+pub fn daemon(prefix: &str, dir: &Path, log: &str, extra: &[&str]) -> Proc {
+    Proc::start(
+        "pursuitd",
+        &with(&["--prefix", prefix], extra),
+        &dir.join(log),
+    )
 }
 
 /// Starts the arm half only (`sim-plant --no-scene`).
-pub fn arm(prefix: &str, dir: &Path, log: &str) -> Proc {
+pub fn arm(prefix: &str, dir: &Path, log: &str, extra: &[&str]) -> Proc {
     Proc::start(
         "sim-plant",
-        &["--prefix", prefix, "--no-scene"],
+        &with(&["--prefix", prefix, "--no-scene"], extra),
         &dir.join(log),
     )
 }
 
 /// Starts the scene half only (`sim-plant --no-arm`).
-pub fn scene(prefix: &str, dir: &Path, log: &str) -> Proc {
+pub fn scene(prefix: &str, dir: &Path, log: &str, extra: &[&str]) -> Proc {
     Proc::start(
         "sim-plant",
-        &["--prefix", prefix, "--no-arm"],
+        &with(&["--prefix", prefix, "--no-arm"], extra),
         &dir.join(log),
     )
 }

@@ -78,8 +78,10 @@ pub fn run_planner_thread(mut s: PlannerSetup) -> Result<(), DaemonError> {
     while !s.shared.stopping() {
         std::thread::sleep(PLANNER_POLL);
         let now = monotonic_ns();
-        if let Ok(Some(r)) = state_sub.latest() {
-            if let Ok(v) = r.message.validate(now, &s.validation, Some(joints)) {
+        // Every drained sample is validated, so a second (bad) publisher on a
+        // service cannot hide the genuine one's samples.
+        let _ = state_sub.for_each_new(|m| {
+            if let Ok(v) = m.validate(now, &s.validation, Some(joints)) {
                 if state_seq.accept(&v.header).is_err() {
                     // A restarted plant reusing its source id: start afresh.
                     state_seq.reset();
@@ -91,10 +93,10 @@ pub fn run_planner_thread(mut s: PlannerSetup) -> Result<(), DaemonError> {
                 }
                 q = Some(qq);
             }
-        }
+        });
         let mut new_obs = false;
-        if let Ok(Some(r)) = obs_sub.latest() {
-            if let Ok(v) = r.message.validate(now, &s.validation) {
+        let _ = obs_sub.for_each_new(|m| {
+            if let Ok(v) = m.validate(now, &s.validation) {
                 if obs_seq.accept(&v.header).is_err() {
                     obs_seq.reset();
                     let _ = obs_seq.accept(&v.header);
@@ -110,7 +112,7 @@ pub fn run_planner_thread(mut s: PlannerSetup) -> Result<(), DaemonError> {
                     new_obs = true;
                 }
             }
-        }
+        });
         if !prediction || s.shared.plan_accepted.load(Ordering::Relaxed) {
             continue;
         }

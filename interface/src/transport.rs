@@ -254,6 +254,33 @@ impl<S: Service, T: Message> LatestSubscriber<S, T> {
         }
     }
 
+    /// Drains every pending sample and calls `f` on a copy of each, in arrival order;
+    /// returns how many there were. Never blocks, allocation-free. Use it instead of
+    /// [`latest`](Self::latest) when a service may have more than one publisher: each
+    /// publisher has its own slot, and keeping only the newest sample of the drain
+    /// would let one publisher's (possibly invalid) sample hide another's valid one.
+    /// Validate each; keep the newest valid one.
+    pub fn for_each_new(&self, mut f: impl FnMut(&T)) -> Result<usize, InterfaceError> {
+        let mut n = 0;
+        loop {
+            match self.subscriber.receive() {
+                Ok(Some(sample)) => {
+                    n += 1;
+                    let message = *sample.payload();
+                    drop(sample);
+                    f(&message);
+                }
+                Ok(None) => return Ok(n),
+                Err(source) => {
+                    return Err(InterfaceError::Receive {
+                        topic: T::TOPIC,
+                        source,
+                    });
+                }
+            }
+        }
+    }
+
     /// The underlying iceoryx2 subscriber.
     pub fn inner(&self) -> &Subscriber<S, T, ()> {
         &self.subscriber

@@ -115,28 +115,26 @@ impl ArmHalf {
         while !stop.load(Ordering::Relaxed) {
             let wake = periodic.wait();
             report.missed_deadlines += wake.missed;
-            let received = commands.latest();
-            // Read the clock after the receive: a command stamped between the wake-up
-            // and the receive is then never "in the future".
+            // Every drained command is offered, oldest first: with a second (bad)
+            // publisher on the service, keeping only the newest sample would let it
+            // hide the daemon's valid command. `now` is read before the drain; a
+            // command stamped during it leads by microseconds (1 ms tolerance).
             let now = monotonic_ns();
-            match received {
-                Ok(Some(r)) => {
-                    if let Err(e) = arm.offer(now, &r.message) {
-                        let code = crate::arm::reason_code(e.reason());
-                        if !logged[code] {
-                            logged[code] = true;
-                            tracing::warn!(
-                                "arm: command refused: {e} (first of this kind; further ones are counted)"
-                            );
-                        }
+            let received = commands.for_each_new(|m| {
+                if let Err(e) = arm.offer(now, m) {
+                    let code = crate::arm::reason_code(e.reason());
+                    if !logged[code] {
+                        logged[code] = true;
+                        tracing::warn!(
+                            "arm: command refused: {e} (first of this kind; further ones are counted)"
+                        );
                     }
                 }
-                Ok(None) => {}
-                Err(e) => {
-                    report.ipc_errors += 1;
-                    if report.ipc_errors == 1 {
-                        tracing::warn!("arm: {e} (further IPC errors are counted, not logged)");
-                    }
+            });
+            if let Err(e) = received {
+                report.ipc_errors += 1;
+                if report.ipc_errors == 1 {
+                    tracing::warn!("arm: {e} (further IPC errors are counted, not logged)");
                 }
             }
             let dt = now.saturating_sub(last_ns) as f64 / 1e9;

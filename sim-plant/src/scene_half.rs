@@ -136,22 +136,21 @@ impl SceneHalf {
         periodic.start_at(start + periodic.period_ns());
         loop {
             let t = now.saturating_sub(start) as f64 / 1e9;
-            let received = states.latest();
-            match received {
-                Ok(Some(r)) => {
-                    // The clock after the receive: no stamp can be ahead of it.
-                    if let Err(e) = evaluator.offer_state(monotonic_ns(), &r.message) {
-                        let code = crate::arm::reason_code(e.reason());
-                        if !logged[code] {
-                            logged[code] = true;
-                            tracing::warn!(
-                                "scene: joint state refused: {e} (first of this kind; further ones are counted)"
-                            );
-                        }
+            // Every drained state is offered (a second publisher must not hide the
+            // plant's); the clock after the receive: no stamp can be ahead of it.
+            let received = states.for_each_new(|m| {
+                if let Err(e) = evaluator.offer_state(monotonic_ns(), m) {
+                    let code = crate::arm::reason_code(e.reason());
+                    if !logged[code] {
+                        logged[code] = true;
+                        tracing::warn!(
+                            "scene: joint state refused: {e} (first of this kind; further ones are counted)"
+                        );
                     }
                 }
-                Ok(None) => {}
-                Err(e) => count_error(&mut report.ipc_errors, &e),
+            });
+            if let Err(e) = received {
+                count_error(&mut report.ipc_errors, &e);
             }
             seq += 1;
             let obs = sim.observe(t, Header::new(pid, seq, now));

@@ -431,39 +431,61 @@ impl ControlLogic {
         }
     }
 
-    /// One control tick's decisions.
+    /// Validates one received joint state and takes it if valid (counts it if not).
+    /// Call it for every sample drained in a tick, oldest first: with two publishers
+    /// on the service, keeping only the newest sample would let a bad one hide the
+    /// plant's good one.
+    pub fn offer_state(&mut self, now: u64, msg: &JointState, out: &mut StepOutput) {
+        let vp = self.p.validation;
+        let checked = msg
+            .validate(now, &vp, Some(self.p.joints))
+            .and_then(|v| self.state_seq.accept(&v.header).map(|_| v));
+        match checked {
+            Ok(v) => {
+                if let Some(rt) = self.accept_state(&v) {
+                    out.cmd_to_state_ns = Some(rt);
+                }
+                out.flags |= TICK_NEW_STATE;
+            }
+            Err(r) => self.reject(Topic::JointState, r),
+        }
+    }
+
+    /// Validates one received observation and takes it if valid (counts it if not).
+    /// Call it for every sample drained in a tick, oldest first.
+    pub fn offer_observation(&mut self, now: u64, msg: &Observation, out: &mut StepOutput) {
+        let vp = self.p.validation;
+        let checked = msg
+            .validate(now, &vp)
+            .and_then(|v| self.obs_seq.accept(&v.header).map(|_| v));
+        match checked {
+            Ok(v) => {
+                self.accept_observation(&v);
+                out.flags |= TICK_NEW_OBSERVATION;
+            }
+            Err(r) => self.reject(Topic::Observation, r),
+        }
+    }
+
+    /// One control tick's decisions: offers `input.state` and `input.observation`
+    /// (if any), then [`decide`](Self::decide).
     pub fn step(&mut self, input: &TickInput<'_>) -> StepOutput {
+        let mut out = StepOutput::default();
+        if let Some(msg) = input.state {
+            self.offer_state(input.now_ns, msg, &mut out);
+        }
+        if let Some(msg) = input.observation {
+            self.offer_observation(input.now_ns, msg, &mut out);
+        }
+        self.decide(input, out)
+    }
+
+    /// The rest of a tick after the samples were offered (`input.state` and
+    /// `input.observation` are ignored here): watchdogs, plan, guidance, command.
+    pub fn decide(&mut self, input: &TickInput<'_>, mut out: StepOutput) -> StepOutput {
         let now = input.now_ns;
         let t = now as f64 * 1e-9;
-        let vp = self.p.validation;
-        let mut out = StepOutput::default();
-
-        if let Some(msg) = input.state {
-            let checked = msg
-                .validate(now, &vp, Some(self.p.joints))
-                .and_then(|v| self.state_seq.accept(&v.header).map(|_| v));
-            match checked {
-                Ok(v) => {
-                    out.cmd_to_state_ns = self.accept_state(&v);
-                    out.flags |= TICK_NEW_STATE;
-                }
-                Err(r) => self.reject(Topic::JointState, r),
-            }
-        }
         self.watch_plant(now);
-
-        if let Some(msg) = input.observation {
-            let checked = msg
-                .validate(now, &vp)
-                .and_then(|v| self.obs_seq.accept(&v.header).map(|_| v));
-            match checked {
-                Ok(v) => {
-                    self.accept_observation(&v);
-                    out.flags |= TICK_NEW_OBSERVATION;
-                }
-                Err(r) => self.reject(Topic::Observation, r),
-            }
-        }
         self.watch_scene(now);
 
         if let Some(plan) = input.plan {

@@ -97,29 +97,36 @@ impl ControlLoop {
     /// One tick after the wake-up `wake`. Allocation-free, lock-free.
     pub fn tick(&mut self, wake: &Wake) {
         let hold_requested = self.shared.hold_requested.load(Ordering::Relaxed);
-        let state = match self.state_sub.latest() {
-            Ok(r) => r.map(|r| r.message),
-            Err(e) => {
-                self.logic.io_error(&e);
-                None
-            }
-        };
-        let observation = match self.obs_sub.latest() {
-            Ok(r) => r.map(|r| r.message),
-            Err(e) => {
-                self.logic.io_error(&e);
-                None
-            }
-        };
-        let plan = self.plans.take_new();
+        // Every sample drained is validated (and counted if bad), oldest first; the
+        // newest valid one wins. `now` is read before the drain: a sample stamped
+        // during it leads by microseconds, well inside the 1 ms future tolerance.
         let now = monotonic_ns();
-        let out = self.logic.step(&TickInput {
-            now_ns: now,
-            state: state.as_ref(),
-            observation: observation.as_ref(),
-            plan,
-            hold_requested,
-        });
+        let mut pre = StepOutput::default();
+        let logic = &mut self.logic;
+        let r = self
+            .state_sub
+            .for_each_new(|m| logic.offer_state(now, m, &mut pre));
+        if let Err(e) = r {
+            self.logic.io_error(&e);
+        }
+        let logic = &mut self.logic;
+        let r = self
+            .obs_sub
+            .for_each_new(|m| logic.offer_observation(now, m, &mut pre));
+        if let Err(e) = r {
+            self.logic.io_error(&e);
+        }
+        let plan = self.plans.take_new();
+        let out = self.logic.decide(
+            &TickInput {
+                now_ns: now,
+                state: None,
+                observation: None,
+                plan,
+                hold_requested,
+            },
+            pre,
+        );
         let mut rec = TickRecord::new(self.tick);
         if let Some(mut cmd) = out.command {
             cmd.header.stamp_ns = monotonic_ns();

@@ -84,7 +84,7 @@ fn silent_camera_holds_within_the_budget_and_tracking_resumes() {
     );
     assert!(hold.scene_losses >= 1);
     assert!(
-        hold_ms >= BUDGET_MS - 1.0 && hold_ms <= BUDGET_MS + MARGIN_MS,
+        (BUDGET_MS - 1.0..=BUDGET_MS + MARGIN_MS).contains(&hold_ms),
         "held {hold_ms:.1} ms after the last observation"
     );
     assert!(

@@ -1,0 +1,354 @@
+//! A hostile publisher in the test process, a second publisher on each of
+//! `joint_state`, `observation` and `joint_command` (iceoryx2's default allows two
+//! per service, so no special config is needed), sends bad messages at 10 kHz for
+//! 5 s while the real daemon and plant run fig12: NaN, infinity, huge values,
+//! out-of-range counts, an old sequence number (the genuine publisher's source id
+//! with sequence 1) and a wrong protocol version, in turn. Each is a copy of the
+//! newest genuine message with exactly one defect and a fresh stamp.
+//!
+//! Asserted:
+//! - every command the daemon publishes (all of them are checked: the recorder
+//!   polls at 200 us and sequence gaps are counted) is finite and within fig12's
+//!   joint and speed limits;
+//! - neither process crashes, and both stop cleanly afterwards;
+//! - accounting. With latest-value ports (one slot per publisher, safe overflow),
+//!   the daemon sees at most one hostile sample per topic per 1 ms tick: at 10 kHz
+//!   about nine in ten are overwritten unseen, which no counter can count. So:
+//!   (a) during the 10 kHz burst, the rejections are at most the number sent and
+//!   at least 80 % of one per tick per topic (each tick's drain saw a bad sample and
+//!   counted it); (b) then 2 s at 100 Hz, slower than the tick, where the daemon
+//!   sees every sample: the counters by reason grow by exactly what was sent
+//!   (joint_state + observation; the planner thread validates too but does not
+//!   count). The plant's refused-command counter (its exit log) covers at least the
+//!   100 Hz commands and at most all sent.
+//! - the genuine peers are not drowned: during the burst the daemon does not lose
+//!   the plant or the scene, and the plant does not fall into its watchdog hold.
+
+mod common;
+
+use common::{Ipc, Recorder};
+use pursuit_core::scenario::Scenario;
+use pursuit_interface::plant_to_daemon::JOINT_STATE_HOLDING_WATCHDOG;
+use pursuit_interface::{
+    DaemonStatus, JointCommand, JointState, Message, Observation, Phase, RejectReason, open_node,
+    publisher, subscriber,
+};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+const KINDS: usize = 6;
+/// The defect of each kind, in turn.
+const KIND_NAMES: [&str; KINDS] = [
+    "nan",
+    "infinity",
+    "huge",
+    "count",
+    "old_sequence",
+    "version",
+];
+const HOSTILE_ID: u32 = 0x0BAD_F00D;
+
+fn header(h: &mut pursuit_interface::Header, kind: usize, genuine_source: u32, seq: u64) {
+    h.stamp_ns = common::monotonic_ns();
+    if kind == 4 {
+        h.source_id = genuine_source;
+        h.sequence = 1;
+    } else {
+        h.source_id = HOSTILE_ID;
+        h.sequence = seq;
+    }
+    if kind == 5 {
+        h.protocol_version = 999;
+    }
+}
+
+fn spoil_value(kind: usize) -> f64 {
+    match kind {
+        0 => f64::NAN,
+        1 => f64::INFINITY,
+        _ => 1e300,
+    }
+}
+
+fn bad_state(g: &JointState, kind: usize, seq: u64) -> JointState {
+    let mut m = *g;
+    header(&mut m.header, kind, g.header.source_id, seq);
+    match kind {
+        0..=2 => m.position_rad[1] = spoil_value(kind),
+        3 => m.joint_count = 99,
+        _ => {}
+    }
+    m
+}
+
+fn bad_observation(g: &Observation, kind: usize, seq: u64) -> Observation {
+    let mut m = *g;
+    header(&mut m.header, kind, g.header.source_id, seq);
+    match kind {
+        0..=2 => m.object_pose[0] = spoil_value(kind),
+        3 => m.obstacle_count = 99,
+        _ => {}
+    }
+    m
+}
+
+fn bad_command(g: &JointCommand, kind: usize, seq: u64) -> JointCommand {
+    let mut m = *g;
+    m.flags = 0;
+    header(&mut m.header, kind, g.header.source_id, seq);
+    match kind {
+        0..=2 => m.position_rad[2] = spoil_value(kind),
+        3 => m.joint_count = 99,
+        _ => {}
+    }
+    m
+}
+
+/// The reason the daemon counts for a bad joint state / observation of `kind`.
+fn reason(kind: usize, observation: bool) -> RejectReason {
+    match kind {
+        0 | 1 => RejectReason::NotFinite,
+        2 => RejectReason::OutOfRange,
+        3 if observation => RejectReason::ObstacleCount,
+        3 => RejectReason::JointCount,
+        4 => RejectReason::SequenceNotIncreasing,
+        _ => RejectReason::ProtocolVersion,
+    }
+}
+
+/// Messages sent, by topic (state, observation, command) and kind.
+type Sent = [[u64; KINDS]; 3];
+
+fn newest<T: Message>(sub: &pursuit_interface::LatestSubscriber<Ipc, T>, keep: &mut Option<T>) {
+    while let Ok(Some(s)) = sub.inner().receive() {
+        if s.payload().header().source_id != HOSTILE_ID {
+            *keep = Some(*s.payload());
+        }
+    }
+}
+
+/// Sends bad messages on the three topics at `rate_hz` each for `duration`.
+fn hostile(prefix: &str, rate_hz: f64, duration: Duration, stop: &AtomicBool) -> Sent {
+    let (names, config) = common::ipc_config(prefix);
+    let node = open_node::<Ipc>(&config, "test-hostile").expect("node");
+    let (ss, os, cs) = (
+        subscriber::<Ipc, JointState>(&node, &names).expect("sub"),
+        subscriber::<Ipc, Observation>(&node, &names).expect("sub"),
+        subscriber::<Ipc, JointCommand>(&node, &names).expect("sub"),
+    );
+    let sp = publisher::<Ipc, JointState>(&node, &names).expect("second joint_state publisher");
+    let op = publisher::<Ipc, Observation>(&node, &names).expect("second observation publisher");
+    let cp = publisher::<Ipc, JointCommand>(&node, &names).expect("second joint_command publisher");
+    let (mut gs, mut go, mut gc) = (None, None, None);
+    let mut sent: Sent = [[0; KINDS]; 3];
+    let period = Duration::from_secs_f64(1.0 / rate_hz);
+    let t0 = Instant::now();
+    let mut next = t0;
+    let mut n = 0u64;
+    while t0.elapsed() < duration && !stop.load(Ordering::Relaxed) {
+        newest(&ss, &mut gs);
+        newest(&os, &mut go);
+        newest(&cs, &mut gc);
+        let kind = (n % KINDS as u64) as usize;
+        n += 1;
+        if let Some(g) = &gs {
+            sp.send(&bad_state(g, kind, n)).expect("send");
+            sent[0][kind] += 1;
+        }
+        if let Some(g) = &go {
+            op.send(&bad_observation(g, kind, n)).expect("send");
+            sent[1][kind] += 1;
+        }
+        if let Some(g) = &gc {
+            cp.send(&bad_command(g, kind, n)).expect("send");
+            sent[2][kind] += 1;
+        }
+        next += period;
+        let now = Instant::now();
+        if next > now {
+            std::thread::sleep(next - now);
+        } else if now - next > Duration::from_millis(2) {
+            next = now; // fell behind (scheduling): do not burst to catch up
+        }
+    }
+    sent
+}
+
+fn status_after(rec: &Recorder<DaemonStatus>, after_ns: u64) -> DaemonStatus {
+    rec.wait_for(Duration::from_secs(2), 0, |m| m.header.stamp_ns > after_ns)
+        .expect("status")
+        .1
+}
+
+fn rejected_delta(a: &DaemonStatus, b: &DaemonStatus) -> [u64; RejectReason::COUNT] {
+    std::array::from_fn(|i| b.rejected[i] - a.rejected[i])
+}
+
+#[test]
+fn hostile_publisher_at_10_khz_changes_nothing_and_is_counted() {
+    let prefix = common::prefix("hostile");
+    let dir = common::temp_dir("hostile");
+    let status = Recorder::<DaemonStatus>::start(&prefix, Duration::from_millis(1));
+    let cmds = Recorder::<JointCommand>::start(&prefix, Duration::from_micros(200));
+    let states = Recorder::<JointState>::start(&prefix, Duration::from_micros(500));
+    let mut d = common::daemon(&prefix, &dir, "d.log", &[]);
+    let mut p = common::Proc::start("sim-plant", &["--prefix", &prefix], &dir.join("p.log"));
+    let tracking = status.wait_for(Duration::from_secs(20), 0, |m| {
+        common::phase_of(m) == Some(Phase::Tracking)
+    });
+    assert!(
+        tracking.is_some(),
+        "never tracking: {}",
+        common::log_text(&dir.join("d.log"))
+    );
+    let daemon_pid = d.pid() as u32;
+    let stop = AtomicBool::new(false);
+
+    // (a) 10 kHz for 5 s.
+    let s0 = status_after(&status, common::monotonic_ns());
+    let burst_start = common::monotonic_ns();
+    let fast = hostile(&prefix, 10_000.0, Duration::from_secs(5), &stop);
+    let burst_end = common::monotonic_ns();
+    std::thread::sleep(Duration::from_millis(20));
+    let s1 = status_after(&status, common::monotonic_ns());
+    // (b) 100 Hz for 2 s: every sample seen.
+    let slow = hostile(&prefix, 100.0, Duration::from_secs(2), &stop);
+    std::thread::sleep(Duration::from_millis(20));
+    let s2 = status_after(&status, common::monotonic_ns());
+
+    assert!(
+        d.child.try_wait().expect("try_wait").is_none(),
+        "daemon crashed"
+    );
+    assert!(
+        p.child.try_wait().expect("try_wait").is_none(),
+        "plant crashed"
+    );
+    let cmds = cmds.finish();
+    let states = states.finish();
+    drop(status);
+
+    let total = |s: &Sent, t: usize| s[t].iter().sum::<u64>();
+    let ticks = s1.ticks - s0.ticks;
+    let fast_d = rejected_delta(&s0, &s1);
+    let fast_rej: u64 = fast_d.iter().sum();
+    eprintln!(
+        "10 kHz burst: sent {} states, {} observations, {} commands in 5 s; daemon ticks {ticks}, rejections {fast_rej} {fast_d:?}",
+        total(&fast, 0),
+        total(&fast, 1),
+        total(&fast, 2)
+    );
+    for t in 0..3 {
+        assert!(total(&fast, t) >= 40_000, "hostile rate too low: {fast:?}");
+    }
+    assert!(
+        fast_rej <= total(&fast, 0) + total(&fast, 1),
+        "counted more than sent"
+    );
+    assert!(
+        fast_rej as f64 >= 0.8 * 2.0 * ticks as f64,
+        "{fast_rej} rejections in {ticks} ticks: bad samples seen but not counted"
+    );
+
+    // (b): exact, by reason.
+    let mut want = [0u64; RejectReason::COUNT];
+    for k in 0..KINDS {
+        want[reason(k, false).index()] += slow[0][k];
+        want[reason(k, true).index()] += slow[1][k];
+    }
+    let got = rejected_delta(&s1, &s2);
+    eprintln!("100 Hz: sent {slow:?} ({KIND_NAMES:?}); rejections by reason {got:?}");
+    assert_eq!(
+        got, want,
+        "rejection counters by reason vs messages sent at 100 Hz"
+    );
+
+    // Every daemon command finite and within the limits.
+    let sc = Scenario::from_toml(include_str!("../config/scenarios/fig12.toml")).expect("fig12");
+    let (lo, hi, vmax) = (
+        sc.arm.joint_min_rad,
+        sc.arm.joint_max_rad,
+        sc.arm.max_velocity_rad_s,
+    );
+    // The daemon's commands: its source id, strictly increasing sequence (the
+    // hostile "old sequence" copies carry the daemon's id with sequence 1).
+    let mut ours: Vec<&JointCommand> = Vec::new();
+    for (_, c) in &cmds {
+        let newer = ours
+            .last()
+            .is_none_or(|l| c.header.sequence > l.header.sequence);
+        if c.header.source_id == daemon_pid && c.header.sequence > 1 && newer {
+            ours.push(c);
+        }
+    }
+    let span = ours.last().expect("commands").header.sequence - ours[0].header.sequence + 1;
+    eprintln!(
+        "checked {} of the daemon's {span} commands in the window",
+        ours.len()
+    );
+    assert!(
+        ours.len() as f64 >= 0.9 * span as f64,
+        "too few commands seen"
+    );
+    for c in &ours {
+        let n = c.joint_count as usize;
+        assert_eq!(n, 6, "{c:?}");
+        for i in 0..n {
+            let (q, v) = (c.position_rad[i], c.velocity_rad_s[i]);
+            assert!(q.is_finite() && v.is_finite(), "non-finite command {c:?}");
+            assert!(
+                (lo..=hi).contains(&q),
+                "joint {i} at {q} rad outside [{lo}, {hi}]"
+            );
+            assert!(
+                v.abs() <= vmax * (1.0 + 1e-9),
+                "joint {i} at {v} rad/s beyond {vmax}"
+            );
+        }
+    }
+
+    // The genuine peers kept talking.
+    assert_eq!(
+        s1.plant_losses, s0.plant_losses,
+        "plant lost during the burst"
+    );
+    assert_eq!(
+        s1.scene_losses, s0.scene_losses,
+        "scene lost during the burst"
+    );
+    let held = states
+        .iter()
+        .filter(|(_, m)| {
+            m.header.source_id != HOSTILE_ID
+                && m.header.stamp_ns > burst_start
+                && m.header.stamp_ns < burst_end
+                && m.flags & JOINT_STATE_HOLDING_WATCHDOG != 0
+        })
+        .count();
+    assert_eq!(
+        held, 0,
+        "plant fell into its watchdog hold during the burst"
+    );
+
+    assert!(d.stop(Duration::from_secs(5)).success(), "daemon exit");
+    assert!(p.stop(Duration::from_secs(5)).success(), "plant exit");
+    let log = common::log_text(&dir.join("p.log"));
+    let refused: u64 = log
+        .split(" refused, clamped")
+        .next()
+        .and_then(|s| s.rsplit(" / ").next())
+        .and_then(|s| s.trim().parse().ok())
+        .unwrap_or_else(|| panic!("plant's refused count not in its log: {log}"));
+    eprintln!("plant refused {refused} commands");
+    assert!(
+        refused >= total(&slow, 2),
+        "plant refused {refused} < {} sent at 100 Hz",
+        total(&slow, 2)
+    );
+    assert!(
+        refused <= total(&slow, 2) + total(&fast, 2),
+        "plant refused more than sent"
+    );
+    common::remove_shm(&prefix);
+    let _ = std::fs::remove_dir_all(&dir);
+}

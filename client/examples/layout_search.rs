@@ -36,24 +36,8 @@ fn main() -> anyhow::Result<()> {
                 r.path_number(),
                 r.min_clearance_mm
             );
-            if let Some(sm) = r.samples.iter().find(|s| s.clearance_mm <= 0.0) {
-                let f = cfg.true_arm.frames(&sm.q);
-                let mut buf =
-                    [pursuit_core::Obstacle::still(pursuit_core::Point::zeros(), 0.0); 64];
-                let n = cfg.scene.obstacles_at(sm.t, &mut buf);
-                for k in 1..=f.links() {
-                    let (a, b) = f.link(k);
-                    for (j, o) in buf[..n].iter().enumerate() {
-                        let d = pursuit_core::geometry::segment_point_distance(a, b, o.centre)
-                            - o.radius;
-                        if d <= 0.0 {
-                            println!(
-                                "  first touch t={:.3} phase {:?} link {k} obstacle {j} depth {d:.1}",
-                                sm.t, sm.phase
-                            );
-                        }
-                    }
-                }
+            for line in first_touches(&cfg, &r) {
+                println!("{line}");
             }
         }
         return Ok(());
@@ -123,24 +107,8 @@ fn main() -> anyhow::Result<()> {
             && with.path_number().is_some_and(|p| p > 1);
         if !ok_with {
             if std::env::var_os("VERBOSE").is_some() {
-                if let Some(sm) = with.samples.iter().find(|s| s.clearance_mm <= 0.0) {
-                    let f = cfg.true_arm.frames(&sm.q);
-                    let mut buf =
-                        [pursuit_core::Obstacle::still(pursuit_core::Point::zeros(), 0.0); 64];
-                    let n = cfg.scene.obstacles_at(sm.t, &mut buf);
-                    for k in 1..=f.links() {
-                        let (a, b) = f.link(k);
-                        for (j, o) in buf[..n].iter().enumerate() {
-                            let d = pursuit_core::geometry::segment_point_distance(a, b, o.centre)
-                                - o.radius;
-                            if d <= 0.0 {
-                                eprintln!(
-                                    "  first touch t={:.2} phase {:?} link {k} obstacle {j} depth {d:.1}",
-                                    sm.t, sm.phase
-                                );
-                            }
-                        }
-                    }
+                for line in first_touches(&cfg, &with) {
+                    eprintln!("{line}");
                 }
                 if std::env::var("DUMP").ok() == Some(trial.to_string()) {
                     println!("{text}");
@@ -181,4 +149,29 @@ fn main() -> anyhow::Result<()> {
     }
     eprintln!("{found} layouts of {trials} trials");
     Ok(())
+}
+
+/// Where a run first let a link touch an obstacle: one line per touching
+/// (link, obstacle) pair at the first sample with clearance <= 0.
+fn first_touches(cfg: &sim::SimConfig, r: &sim::SimResult) -> Vec<String> {
+    let Some(sm) = r.samples.iter().find(|s| s.clearance_mm <= 0.0) else {
+        return Vec::new();
+    };
+    let f = cfg.true_arm.frames(&sm.q);
+    let mut buf = [pursuit_core::Obstacle::still(pursuit_core::Point::zeros(), 0.0); 64];
+    let n = cfg.scene.obstacles_at(sm.t, &mut buf);
+    let mut out = Vec::new();
+    for k in 1..=f.links() {
+        let (a, b) = f.link(k);
+        for (j, o) in buf[..n].iter().enumerate() {
+            let d = pursuit_core::geometry::segment_point_distance(a, b, o.centre) - o.radius;
+            if d <= 0.0 {
+                out.push(format!(
+                    "  first touch t={:.3} phase {:?} link {k} obstacle {j} depth {d:.1}",
+                    sm.t, sm.phase
+                ));
+            }
+        }
+    }
+    out
 }

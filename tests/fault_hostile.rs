@@ -16,11 +16,14 @@
 //!   about nine in ten are overwritten unseen, which no counter can count. So:
 //!   (a) during the 10 kHz burst, the rejections are at most the number sent and
 //!   at least 80 % of one per tick per topic (each tick's drain saw a bad sample and
-//!   counted it); (b) then 2 s at 100 Hz, slower than the tick, where the daemon
-//!   sees every sample: the counters by reason grow by exactly what was sent
+//!   counted it); (b) then three rounds of every kind in lock-step (one message
+//!   per topic, then wait until the daemon's status and the plant's joint state
+//!   have counted it), so no sample is overwritten unseen however the processes are
+//!   scheduled: the counters by reason grow by exactly what was sent
 //!   (joint_state + observation; the planner thread validates too but does not
 //!   count). The plant's refused-command counter (its exit log) covers at least the
-//!   100 Hz commands and at most all sent.
+//!   lock-step commands and at most all sent. (A fixed 100 Hz phase here lost two
+//!   samples on a loaded CI machine when the daemon stalled for over 10 ms.)
 //! - the genuine peers are not drowned: during the burst the daemon does not lose
 //!   the plant or the scene, and the plant does not fall into its watchdog hold
 //!   (the plant runs its arm thread at SCHED_FIFO 70 here, see below).
@@ -128,42 +131,78 @@ fn newest<T: Message>(sub: &pursuit_interface::LatestSubscriber<Ipc, T>, keep: &
     }
 }
 
+/// The hostile node: subscribers that track the newest genuine message on each
+/// topic, and the second publisher on each.
+struct Hostile {
+    ss: pursuit_interface::LatestSubscriber<Ipc, JointState>,
+    os: pursuit_interface::LatestSubscriber<Ipc, Observation>,
+    cs: pursuit_interface::LatestSubscriber<Ipc, JointCommand>,
+    sp: pursuit_interface::LatestPublisher<Ipc, JointState>,
+    op: pursuit_interface::LatestPublisher<Ipc, Observation>,
+    cp: pursuit_interface::LatestPublisher<Ipc, JointCommand>,
+    genuine: (Option<JointState>, Option<Observation>, Option<JointCommand>),
+    sent: Sent,
+    n: u64,
+    _node: iceoryx2::node::Node<Ipc>,
+}
+
+impl Hostile {
+    fn open(prefix: &str) -> Self {
+        let (names, config) = common::ipc_config(prefix);
+        let node = open_node::<Ipc>(&config, "test-hostile").expect("node");
+        Self {
+            ss: subscriber::<Ipc, JointState>(&node, &names).expect("sub"),
+            os: subscriber::<Ipc, Observation>(&node, &names).expect("sub"),
+            cs: subscriber::<Ipc, JointCommand>(&node, &names).expect("sub"),
+            sp: publisher::<Ipc, JointState>(&node, &names).expect("second joint_state publisher"),
+            op: publisher::<Ipc, Observation>(&node, &names)
+                .expect("second observation publisher"),
+            cp: publisher::<Ipc, JointCommand>(&node, &names)
+                .expect("second joint_command publisher"),
+            genuine: (None, None, None),
+            sent: [[0; KINDS]; 3],
+            n: 0,
+            _node: node,
+        }
+    }
+
+    /// Sends the next kind of bad message on every topic that has a genuine one to
+    /// copy; returns which topics were sent.
+    fn send_next(&mut self) -> [bool; 3] {
+        newest(&self.ss, &mut self.genuine.0);
+        newest(&self.os, &mut self.genuine.1);
+        newest(&self.cs, &mut self.genuine.2);
+        let kind = (self.n % KINDS as u64) as usize;
+        self.n += 1;
+        let n = self.n;
+        let mut out = [false; 3];
+        if let Some(g) = &self.genuine.0 {
+            self.sp.send(&bad_state(g, kind, n)).expect("send");
+            out[0] = true;
+        }
+        if let Some(g) = &self.genuine.1 {
+            self.op.send(&bad_observation(g, kind, n)).expect("send");
+            out[1] = true;
+        }
+        if let Some(g) = &self.genuine.2 {
+            self.cp.send(&bad_command(g, kind, n)).expect("send");
+            out[2] = true;
+        }
+        for (t, sent) in out.iter().enumerate() {
+            self.sent[t][kind] += u64::from(*sent);
+        }
+        out
+    }
+}
+
 /// Sends bad messages on the three topics at `rate_hz` each for `duration`.
 fn hostile(prefix: &str, rate_hz: f64, duration: Duration, stop: &AtomicBool) -> Sent {
-    let (names, config) = common::ipc_config(prefix);
-    let node = open_node::<Ipc>(&config, "test-hostile").expect("node");
-    let (ss, os, cs) = (
-        subscriber::<Ipc, JointState>(&node, &names).expect("sub"),
-        subscriber::<Ipc, Observation>(&node, &names).expect("sub"),
-        subscriber::<Ipc, JointCommand>(&node, &names).expect("sub"),
-    );
-    let sp = publisher::<Ipc, JointState>(&node, &names).expect("second joint_state publisher");
-    let op = publisher::<Ipc, Observation>(&node, &names).expect("second observation publisher");
-    let cp = publisher::<Ipc, JointCommand>(&node, &names).expect("second joint_command publisher");
-    let (mut gs, mut go, mut gc) = (None, None, None);
-    let mut sent: Sent = [[0; KINDS]; 3];
+    let mut h = Hostile::open(prefix);
     let period = Duration::from_secs_f64(1.0 / rate_hz);
     let t0 = Instant::now();
     let mut next = t0;
-    let mut n = 0u64;
     while t0.elapsed() < duration && !stop.load(Ordering::Relaxed) {
-        newest(&ss, &mut gs);
-        newest(&os, &mut go);
-        newest(&cs, &mut gc);
-        let kind = (n % KINDS as u64) as usize;
-        n += 1;
-        if let Some(g) = &gs {
-            sp.send(&bad_state(g, kind, n)).expect("send");
-            sent[0][kind] += 1;
-        }
-        if let Some(g) = &go {
-            op.send(&bad_observation(g, kind, n)).expect("send");
-            sent[1][kind] += 1;
-        }
-        if let Some(g) = &gc {
-            cp.send(&bad_command(g, kind, n)).expect("send");
-            sent[2][kind] += 1;
-        }
+        h.send_next();
         next += period;
         let now = Instant::now();
         if next > now {
@@ -172,7 +211,53 @@ fn hostile(prefix: &str, rate_hz: f64, duration: Duration, stop: &AtomicBool) ->
             next = now; // fell behind (scheduling): do not burst to catch up
         }
     }
-    sent
+    h.sent
+}
+
+/// Sends `rounds` of every kind on the three topics one message per topic at a
+/// time, and waits before the next until the daemon's status counts both its
+/// rejections and the plant's joint state counts its refusal. No sample can be
+/// overwritten unseen, however late either process is scheduled (a fixed 100 Hz
+/// lost two when the daemon stalled for over 10 ms on a loaded CI machine).
+fn hostile_lockstep(
+    prefix: &str,
+    rounds: usize,
+    status: &Recorder<DaemonStatus>,
+    states: &Recorder<JointState>,
+) -> Sent {
+    let mut h = Hostile::open(prefix);
+    let now = common::monotonic_ns();
+    let mut rejected = status_after(status, now).rejected.iter().sum::<u64>();
+    let mut refused = genuine_state_after(states, now).commands_refused;
+    for step in 0..rounds * KINDS {
+        let sent = h.send_next();
+        assert!(sent.iter().all(|s| *s), "no genuine message to copy: {sent:?}");
+        rejected += 2;
+        refused += 1;
+        let counted = status.wait_for(Duration::from_secs(5), 0, |m| {
+            m.rejected.iter().sum::<u64>() >= rejected
+        });
+        assert!(
+            counted.is_some(),
+            "step {step}: the daemon never counted {rejected} rejections"
+        );
+        let counted = states.wait_for(Duration::from_secs(5), 0, |m| {
+            m.header.source_id != HOSTILE_ID && m.commands_refused >= refused
+        });
+        assert!(
+            counted.is_some(),
+            "step {step}: the plant never counted {refused} refused commands"
+        );
+    }
+    h.sent
+}
+
+fn genuine_state_after(rec: &Recorder<JointState>, after_ns: u64) -> JointState {
+    rec.wait_for(Duration::from_secs(2), 0, |m| {
+        m.header.source_id != HOSTILE_ID && m.header.stamp_ns > after_ns
+    })
+    .expect("joint state")
+    .1
 }
 
 fn status_after(rec: &Recorder<DaemonStatus>, after_ns: u64) -> DaemonStatus {
@@ -223,8 +308,8 @@ fn hostile_publisher_at_10_khz_changes_nothing_and_is_counted() {
     let burst_end = common::monotonic_ns();
     std::thread::sleep(Duration::from_millis(20));
     let s1 = status_after(&status, common::monotonic_ns());
-    // (b) 100 Hz for 2 s: every sample seen.
-    let slow = hostile(&prefix, 100.0, Duration::from_secs(2), &stop);
+    // (b) lock-step, one message per topic at a time: every sample seen.
+    let slow = hostile_lockstep(&prefix, 3, &status, &states);
     std::thread::sleep(Duration::from_millis(20));
     let s2 = status_after(&status, common::monotonic_ns());
 
@@ -269,10 +354,10 @@ fn hostile_publisher_at_10_khz_changes_nothing_and_is_counted() {
         want[reason(k, true).index()] += slow[1][k];
     }
     let got = rejected_delta(&s1, &s2);
-    eprintln!("100 Hz: sent {slow:?} ({KIND_NAMES:?}); rejections by reason {got:?}");
+    eprintln!("lock-step: sent {slow:?} ({KIND_NAMES:?}); rejections by reason {got:?}");
     assert_eq!(
         got, want,
-        "rejection counters by reason vs messages sent at 100 Hz"
+        "rejection counters by reason vs messages sent in lock-step"
     );
 
     // Every daemon command finite and within the limits.
@@ -370,7 +455,7 @@ fn hostile_publisher_at_10_khz_changes_nothing_and_is_counted() {
     eprintln!("plant refused {refused} commands");
     assert!(
         refused >= total(&slow, 2),
-        "plant refused {refused} < {} sent at 100 Hz",
+        "plant refused {refused} < {} sent in lock-step",
         total(&slow, 2)
     );
     assert!(

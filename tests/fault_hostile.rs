@@ -140,7 +140,11 @@ struct Hostile {
     sp: pursuit_interface::LatestPublisher<Ipc, JointState>,
     op: pursuit_interface::LatestPublisher<Ipc, Observation>,
     cp: pursuit_interface::LatestPublisher<Ipc, JointCommand>,
-    genuine: (Option<JointState>, Option<Observation>, Option<JointCommand>),
+    genuine: (
+        Option<JointState>,
+        Option<Observation>,
+        Option<JointCommand>,
+    ),
     sent: Sent,
     n: u64,
     _node: iceoryx2::node::Node<Ipc>,
@@ -155,8 +159,7 @@ impl Hostile {
             os: subscriber::<Ipc, Observation>(&node, &names).expect("sub"),
             cs: subscriber::<Ipc, JointCommand>(&node, &names).expect("sub"),
             sp: publisher::<Ipc, JointState>(&node, &names).expect("second joint_state publisher"),
-            op: publisher::<Ipc, Observation>(&node, &names)
-                .expect("second observation publisher"),
+            op: publisher::<Ipc, Observation>(&node, &names).expect("second observation publisher"),
             cp: publisher::<Ipc, JointCommand>(&node, &names)
                 .expect("second joint_command publisher"),
             genuine: (None, None, None),
@@ -231,7 +234,10 @@ fn hostile_lockstep(
     let mut refused = genuine_state_after(states, now).commands_refused;
     for step in 0..rounds * KINDS {
         let sent = h.send_next();
-        assert!(sent.iter().all(|s| *s), "no genuine message to copy: {sent:?}");
+        assert!(
+            sent.iter().all(|s| *s),
+            "no genuine message to copy: {sent:?}"
+        );
         rejected += 2;
         refused += 1;
         let counted = status.wait_for(Duration::from_secs(5), 0, |m| {

@@ -1,5 +1,5 @@
 //! The timing budget on a 2-core machine: pursuitd and sim-plant pinned to cores
-//! 0-1, a bounded CPU load added by the test itself, 10 s at 1 kHz: at most 1 %
+//! 0-1 (the control thread on 1, everything else on 0), a bounded CPU load added by the test itself, 10 s at 1 kHz: at most 1 %
 //! missed deadlines and a tick compute p99 under 50 us. The budgets are generous on
 //! purpose (the precise figures belong to `pursuit bench` and the README).
 //!
@@ -15,10 +15,22 @@ mod common;
 use common::Proc;
 use std::time::{Duration, Instant};
 
-fn with_cpus(file: &str, dir: &std::path::Path, name: &str) -> std::path::PathBuf {
-    let text = std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file))
-        .expect("config");
-    let text = text.replace("[rt]\n", "[rt]\ncpus = [0, 1]\n");
+/// The shipped config with its `"auto"` CPU keys replaced by `values`
+/// (`(key, value)`), each of which must be in the file.
+fn with_cpus(
+    file: &str,
+    dir: &std::path::Path,
+    name: &str,
+    values: &[(&str, &str)],
+) -> std::path::PathBuf {
+    let mut text =
+        std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file))
+            .expect("config");
+    for (k, v) in values {
+        let auto = format!("\n{k} = \"auto\"\n");
+        assert!(text.contains(&auto), "{file} has no {auto:?}");
+        text = text.replace(&auto, &format!("\n{k} = {v}\n"));
+    }
     let path = dir.join(name);
     std::fs::write(&path, text).expect("write config");
     path
@@ -28,8 +40,20 @@ fn with_cpus(file: &str, dir: &std::path::Path, name: &str) -> std::path::PathBu
 fn ten_seconds_at_1khz_under_load_meet_the_budget() {
     let prefix = common::prefix("budget");
     let dir = common::temp_dir("budget");
-    let dcfg = with_cpus("config/daemon.toml", &dir, "daemon.toml");
-    let pcfg = with_cpus("config/plant.toml", &dir, "plant.toml");
+    // Cores 0-1 whatever the machine: the control thread on 1 (kept awake), the
+    // daemon's other threads and the whole plant on 0, as "auto" lays out 2 cores.
+    let dcfg = with_cpus(
+        "config/daemon.toml",
+        &dir,
+        "daemon.toml",
+        &[("cpus", "[1]"), ("process_cpus", "[0]")],
+    );
+    let pcfg = with_cpus(
+        "config/plant.toml",
+        &dir,
+        "plant.toml",
+        &[("process_cpus", "[0]")],
+    );
     let stats = dir.join("stats");
     let s = |p: &std::path::Path| p.to_str().expect("utf-8").to_string();
     let mut plant = Proc::start(

@@ -13,8 +13,16 @@
 //! | `iceoryx2_config` | path | none | |
 //! | `rt.mlock` | | true | |
 //! | `rt.fifo_priority` | | 80 | 1..=99 or `"none"` |
-//! | `rt.cpus` | CPU numbers | none | non-empty, each < 1024 |
+//! | `rt.cpus` | CPU numbers | `"auto"` | `"auto"`, `"none"` or a non-empty list, each < 1024 |
+//! | `rt.process_cpus` | CPU numbers | `"auto"` | as `rt.cpus` |
+//! | `rt.keep_awake` | | true | |
 //! | `rt.timer_slack_ns` | ns | 1 | 1..=10000000 or `"default"` |
+//!
+//! `rt.cpus` pins the control thread; `"auto"` takes the last CPU the process may use
+//! when it may use two or more. `rt.process_cpus` pins every other thread; `"auto"`
+//! takes the CPUs the control thread does not use. `rt.keep_awake` runs a
+//! `SCHED_IDLE` spinner on the control thread's CPUs (only when they are pinned);
+//! see [`crate::cpus`] for why.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -22,15 +30,13 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use serde::de::{self, Deserializer, Unexpected, Visitor};
 
+use crate::cpus::CpuChoice;
 use crate::rt::{FIFO_MAX_PRIORITY, FIFO_MIN_PRIORITY, RtConfig};
 use crate::timing::{DAEMON_MAX_RATE_HZ, DAEMON_MIN_RATE_HZ};
 
 /// The file used when `--config` is not given, if it exists (relative to the current
 /// directory: start the daemon from the repository root).
 pub const DEFAULT_CONFIG_PATH: &str = "config/daemon.toml";
-
-/// Largest CPU number accepted in `rt.cpus` (the size of a Linux CPU set).
-pub const MAX_CPU: usize = 1023;
 
 /// Why the configuration was refused.
 #[derive(Debug, thiserror::Error)]
@@ -139,8 +145,15 @@ pub struct RtSection {
     pub mlock: bool,
     /// `SCHED_FIFO` priority of the control thread, 1..=99, or `"none"`. Default 80.
     pub fifo_priority: FifoSetting,
-    /// CPUs to pin the control thread to; absent: no pinning. Default none.
-    pub cpus: Option<Vec<usize>>,
+    /// CPUs of the control thread: `"auto"` (the last allowed CPU when there are
+    /// two or more), `"none"` or a list. Default `"auto"`.
+    pub cpus: CpuChoice,
+    /// CPUs of every other daemon thread: `"auto"` (those the control thread does
+    /// not use), `"none"` or a list. Default `"auto"`.
+    pub process_cpus: CpuChoice,
+    /// A `SCHED_IDLE` spinner keeps the control thread's CPUs from idling (only when
+    /// the control thread is pinned). Default true.
+    pub keep_awake: bool,
     /// Timer slack of the control thread, ns, or `"default"`. Default 1.
     pub timer_slack_ns: SlackSetting,
 }
@@ -150,7 +163,9 @@ impl Default for RtSection {
         Self {
             mlock: true,
             fifo_priority: FifoSetting(Some(80)),
-            cpus: None,
+            cpus: CpuChoice::Auto,
+            process_cpus: CpuChoice::Auto,
+            keep_awake: true,
             timer_slack_ns: SlackSetting(Some(1)),
         }
     }
@@ -217,8 +232,15 @@ pub struct Settings {
     pub plant_timeout_ns: u64,
     /// Observation-staleness budget, ns.
     pub observation_stale_ns: u64,
-    /// Real-time setup.
+    /// Real-time setup of the control thread (`cpus` is filled in at start-up from
+    /// [`Settings::cpus`]).
     pub rt: RtConfig,
+    /// `rt.cpus` as written, resolved at start-up.
+    pub cpus: CpuChoice,
+    /// `rt.process_cpus` as written, resolved at start-up.
+    pub process_cpus: CpuChoice,
+    /// `rt.keep_awake`.
+    pub keep_awake: bool,
     /// Statistics directory.
     pub stats_dir: Option<PathBuf>,
     /// iceoryx2 config file.
@@ -368,17 +390,11 @@ impl DaemonConfig {
                 ));
             }
         };
-        if let Some(cpus) = &self.rt.cpus {
-            if cpus.is_empty() {
-                return Err(key(
-                    "rt.cpus",
-                    "an empty list pins to nothing; leave the key out for no pinning".into(),
-                ));
-            }
-            if let Some(c) = cpus.iter().find(|&&c| c > MAX_CPU) {
-                return Err(key("rt.cpus", format!("CPU {c} is above {MAX_CPU}")));
-            }
-        }
+        self.rt.cpus.check().map_err(|r| key("rt.cpus", r))?;
+        self.rt
+            .process_cpus
+            .check()
+            .map_err(|r| key("rt.process_cpus", r))?;
         let timer_slack_ns = match self.rt.timer_slack_ns.0 {
             None => None,
             Some(ns) if (1..=10_000_000).contains(&ns) => Some(ns as u64),
@@ -400,9 +416,12 @@ impl DaemonConfig {
             rt: RtConfig {
                 mlock: self.rt.mlock,
                 fifo_priority,
-                cpus: self.rt.cpus.clone(),
+                cpus: None,
                 timer_slack_ns,
             },
+            cpus: self.rt.cpus.clone(),
+            process_cpus: self.rt.process_cpus.clone(),
+            keep_awake: self.rt.keep_awake,
             stats_dir: over.stats_dir.clone().or_else(|| self.stats_dir.clone()),
             iceoryx2_config: self.iceoryx2_config.clone(),
         })
@@ -451,6 +470,9 @@ mod tests {
         assert_eq!(s.plant_timeout_ns, 5_000_000);
         assert_eq!(s.observation_stale_ns, 200_000_000);
         assert_eq!(s.rt, RtConfig::default());
+        assert_eq!(s.cpus, CpuChoice::Auto);
+        assert_eq!(s.process_cpus, CpuChoice::Auto);
+        assert!(s.keep_awake);
         assert_eq!(s.stats_dir, None);
     }
 
@@ -469,7 +491,8 @@ mod tests {
             "prefix = \"x-1\"\nrate_hz = 2000\nplanner_rate_hz = 5.0\nstatus_rate_hz = 20\n\
              plant_timeout_ms = 7.5\nobservation_stale_ms = 100\nstats_dir = \"s\"\n\
              iceoryx2_config = \"i.toml\"\n[rt]\nmlock = false\nfifo_priority = \"none\"\n\
-             cpus = [1]\ntimer_slack_ns = \"default\"\n",
+             cpus = [1]\nprocess_cpus = \"none\"\nkeep_awake = false\n\
+             timer_slack_ns = \"default\"\n",
         )
         .expect("valid");
         assert_eq!(s.prefix, "x-1");
@@ -485,10 +508,13 @@ mod tests {
             RtConfig {
                 mlock: false,
                 fifo_priority: None,
-                cpus: Some(vec![1]),
+                cpus: None,
                 timer_slack_ns: None
             }
         );
+        assert_eq!(s.cpus, CpuChoice::List(vec![1]));
+        assert_eq!(s.process_cpus, CpuChoice::None);
+        assert!(!s.keep_awake);
     }
 
     #[test]

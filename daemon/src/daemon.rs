@@ -27,6 +27,7 @@ use crate::cleanup;
 use crate::clock::monotonic_ns;
 use crate::config::Settings;
 use crate::control::{ControlLogic, ControlLoop, ControlParams};
+use crate::cpus::{KeepAwake, Layout, allowed_cpus};
 use crate::handoff::handoff;
 use crate::planner::{PlannerSetup, run_planner_thread};
 use crate::rt::{self, RtReport};
@@ -86,6 +87,7 @@ fn control_thread(
     iox: Config,
     names: ServiceNames,
     settings: Settings,
+    rt_config: rt::RtConfig,
     algorithm: Algorithm,
     logic_parts: (ControlParams, crate::shared::EventSink),
     plans: crate::handoff::Reader<pursuit_core::pipeline::PlanOutcome>,
@@ -99,7 +101,7 @@ fn control_thread(
     let mut control = ControlLoop::new(node, &names, logic, plans, sink, shared.clone())
         .map_err(|e| DaemonError::ipc("control thread", e))?;
     let mut periodic = Periodic::new(settings.rate_hz)?;
-    let report = rt::apply(&settings.rt);
+    let report = rt::apply(&rt_config);
     let _ = shared.rt.set(report);
     control.run(&mut periodic);
     control.send_final_hold();
@@ -117,6 +119,34 @@ pub fn run(
     let iox = iceoryx2_config(&names, settings.iceoryx2_config.as_deref())
         .map_err(|e| DaemonError::ipc("iceoryx2 config", e))?;
     let started_ns = monotonic_ns();
+    // CPU layout first: every thread spawned below inherits the main thread's
+    // affinity; the control thread then pins itself to its own CPUs.
+    let layout = Layout::daemon(&settings.cpus, &settings.process_cpus, &allowed_cpus());
+    if let Some(cpus) = &layout.others {
+        match rt::pin_to_cpus(cpus) {
+            Ok(()) => info!("threads other than the control thread pinned to CPUs {cpus:?}"),
+            Err(e) => warn!("rt.process_cpus: {e}; the other threads run unpinned"),
+        }
+    }
+    let mut rt_config = settings.rt.clone();
+    rt_config.cpus = layout.rt_thread.clone();
+    let keep_awake = match (&layout.rt_thread, settings.keep_awake) {
+        (Some(cpus), true) => match KeepAwake::start(cpus) {
+            Ok(k) => {
+                info!("keep-awake: SCHED_IDLE spinner on CPUs {cpus:?}");
+                Some(k)
+            }
+            Err(e) => {
+                warn!("rt.keep_awake: {e}; the control CPU may idle between ticks");
+                None
+            }
+        },
+        (None, true) => {
+            info!("keep-awake off: the control thread is not pinned");
+            None
+        }
+        (_, false) => None,
+    };
     let c = cleanup::startup_cleanup(&iox)?;
     if c.cleaned > 0 || c.failed > 0 {
         info!(
@@ -175,18 +205,20 @@ pub fn run(
             source_id: std::process::id(),
             started_ns,
         };
-        let (iox, names, settings, alg, sh) = (
+        let (iox, names, settings, alg, sh, rt_config) = (
             iox.clone(),
             names.clone(),
             settings.clone(),
             algorithm.clone(),
             shared.clone(),
+            rt_config.clone(),
         );
         spawn("control", &shared, move || {
             control_thread(
                 iox,
                 names,
                 settings,
+                rt_config,
                 alg,
                 (params, events_tx),
                 plan_rx,
@@ -229,6 +261,7 @@ pub fn run(
     info!("stopping");
     shared.request_stop();
     let control_result = join("control", control);
+    drop(keep_awake);
     let planner_result = join("planner", planner);
     let collector = join("status", status)?;
     control_result?;

@@ -37,6 +37,7 @@ pub mod cli;
 pub mod clock;
 pub mod config;
 pub mod control;
+pub mod cpus;
 pub mod daemon;
 mod error;
 pub mod handoff;

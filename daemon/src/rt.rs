@@ -197,6 +197,12 @@ pub fn set_normal() -> Result<(), RtError> {
     set_scheduler(SchedPolicy::Other, 0)
 }
 
+/// Puts the calling thread under `SCHED_IDLE`: it runs only when nothing else on its
+/// CPU wants to (used by [`crate::cpus::KeepAwake`]).
+pub fn set_idle() -> Result<(), RtError> {
+    set_scheduler(SchedPolicy::Idle, 0)
+}
+
 /// The calling thread's scheduling policy and priority.
 pub fn current_scheduler() -> Result<(SchedPolicy, i32), RtError> {
     let mut policy: libc::c_int = 0;

@@ -135,6 +135,10 @@ pub struct RtSection {
     pub fifo_priority: Option<i32>,
     /// CPUs to pin the arm thread to (non-empty); unset: no pinning. Default unset.
     pub cpus: Option<Vec<usize>>,
+    /// CPUs of the whole process (set before any thread starts): `"auto"` keeps off
+    /// the CPU the daemon's control thread takes by default (the last one, when
+    /// there are two or more), `"none"` or a list. Default `"auto"`.
+    pub process_cpus: pursuitd::cpus::CpuChoice,
     /// Timer slack of the arm thread, ns; 0 = leave the kernel's default (50 us).
     /// Default 1.
     pub timer_slack_ns: u64,
@@ -146,6 +150,7 @@ impl Default for RtSection {
             mlock: false,
             fifo_priority: None,
             cpus: None,
+            process_cpus: pursuitd::cpus::CpuChoice::Auto,
             timer_slack_ns: 1,
         }
     }
@@ -299,6 +304,10 @@ impl PlantConfig {
         if self.rt.cpus.as_ref().is_some_and(Vec::is_empty) {
             return Err(("rt.cpus", "is empty; leave it out for no pinning".into()));
         }
+        self.rt
+            .process_cpus
+            .check()
+            .map_err(|r| ("rt.process_cpus", r))?;
         if let Some(f) = &self.iceoryx2_config
             && f.as_os_str().is_empty()
         {

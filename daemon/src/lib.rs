@@ -12,6 +12,7 @@
 //! | [`stats`] | the measured figures: wait-free rings in, HdrHistograms out |
 //! | [`handoff`] | wait-free latest-value slot (planner -> control thread) |
 //! | [`alloc_count`] | counting global allocator for allocation-free tests |
+//! | [`tick_pool`] | fixed block pool in front of the global allocator for the control thread |
 //!
 //! and the daemon built on it:
 //!
@@ -46,6 +47,7 @@ pub mod scenario;
 pub mod shared;
 pub mod stats;
 pub mod status;
+pub mod tick_pool;
 pub mod timing;
 
 pub use error::DaemonError;

@@ -92,6 +92,7 @@ fn control_thread(
     sink: crate::stats::TickSink,
     shared: Arc<Shared>,
 ) -> Result<(), DaemonError> {
+    crate::tick_pool::enable_for_current_thread();
     let node = open_node::<ipc::Service>(&iox, "pursuitd-control")
         .map_err(|e| DaemonError::ipc("control thread", e))?;
     let (params, events) = logic_parts;

@@ -1,5 +1,6 @@
 //! `pursuitd`: the Pursuit real-time control daemon (see the library docs).
 
+use std::alloc::System;
 use std::io::IsTerminal;
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -10,6 +11,12 @@ use pursuitd::cli::Args;
 use pursuitd::config::load_settings;
 use pursuitd::scenario::{Algorithm, load_scenario};
 use pursuitd::shared::Shared;
+use pursuitd::tick_pool::PoolAlloc;
+
+/// The system allocator behind a small block pool that the control thread draws
+/// from, so a tick never calls malloc (iceoryx2 0.10 boxes a small `Rc` per send).
+#[global_allocator]
+static ALLOC: PoolAlloc<System> = PoolAlloc::new(System);
 
 fn main() -> ExitCode {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
@@ -20,7 +27,9 @@ fn main() -> ExitCode {
         .with_ansi(std::io::stderr().is_terminal())
         .init();
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Warn);
-    match run() {
+    let result = run();
+    log_pool_stats();
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             // Our errors already carry their cause in the text; add only causes
@@ -38,6 +47,28 @@ fn main() -> ExitCode {
             eprintln!("pursuitd: error: {msg}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// How the control thread's allocation pool was used; a miss means a tick fell back
+/// to the system allocator because every pool block was taken.
+fn log_pool_stats() {
+    let p = ALLOC.stats();
+    tracing::info!(
+        "allocation pool: {} blocks served, {} fell back (pool full), {} too large; {} of {} in use, high-water {}",
+        p.served,
+        p.misses,
+        p.oversize,
+        p.in_use,
+        p.capacity,
+        p.high_water,
+    );
+    if p.misses > 0 {
+        tracing::warn!(
+            "allocation pool: {} allocation(s) of the control thread reached the system allocator because all {} blocks were taken",
+            p.misses,
+            p.capacity
+        );
     }
 }
 

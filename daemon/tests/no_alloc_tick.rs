@@ -1,20 +1,29 @@
-//! A whole control tick allocates nothing of its own: real iceoryx2 ports under a
-//! test prefix, a fake plant and scene publishing from this thread, the plan hand-off
-//! and the stats ring. After a warm-up, 2000 ticks at 1 kHz are counted with the
-//! counting allocator (per thread: the ticks run on the test thread); they include
-//! receive, validation, the observing phase, the plan hand-over, tracking, the
-//! publish and the stats push.
+//! A whole control tick never calls the system allocator: real iceoryx2 ports under
+//! a test prefix, a fake plant and scene publishing from this thread, the plan
+//! hand-off and the stats ring. The ticks run on the test thread and include receive,
+//! validation, the observing phase, the plan hand-over, tracking, the publish and the
+//! stats push.
 //!
-//! The one allocation that remains is iceoryx2's: in 0.10 every `Publisher` loan
-//! (`send_copy` -> `loan_uninit` -> `SampleMutUninit::new` ->
-//! `ChunkMutSharedState::new`) boxes a 48-byte `Rc`, freed again when the sample is
-//! sent. The test measures that cost on another publisher of the same process and
-//! asserts that the ticks allocate exactly that per published command and nothing
-//! else (receives allocate nothing).
+//! Why a pool: the tick's own code allocates nothing, but iceoryx2 0.10's `Publisher`
+//! boxes a 48-byte `Rc` per loan (`send_copy` -> `loan_uninit` ->
+//! `SampleMutUninit::new` -> `ChunkMutSharedState::new`), freed again when the sample
+//! is sent. The daemon installs `pursuitd::tick_pool::PoolAlloc` as its global
+//! allocator and the control thread enables it, so that box comes from a fixed
+//! static pool instead of malloc.
+//!
+//! This test installs `PoolAlloc<CountingAlloc>` (the counter then sees exactly what
+//! reaches the system allocator) and, after a warm-up:
+//! - with the pool enabled on this thread around each tick, counts 2000 ticks: zero
+//!   system allocations, the pool served exactly iceoryx2's cost of one send (one
+//!   block) per published command, no miss, nothing too large, and the blocks in use
+//!   are back at their baseline afterwards (nothing kept);
+//! - with the pool disabled, 500 more ticks reach the system allocator exactly
+//!   iceoryx2's cost per command, and at least once per command (so the first part
+//!   can fail: the counter does see the tick's allocations when the pool is off).
 //!
 //! "No lock": `ControlLoop` holds no `Mutex`; it uses only the wait-free
 //! `triple_buffer` hand-off, `rtrb` rings, atomics and iceoryx2's lock-free ports
-//! (see `pursuitd::control`).
+//! (see `pursuitd::control`); the pool is one CAS / one `fetch_or` on a bitmap.
 
 mod common;
 
@@ -29,15 +38,21 @@ use pursuitd::handoff::handoff;
 use pursuitd::scenario::{Algorithm, load_scenario, to_core_observation};
 use pursuitd::shared::{Shared, event_channel};
 use pursuitd::stats::{Metric, StatsConfig, stats_channels};
+use pursuitd::tick_pool::{BLOCKS, PoolAlloc, enabled_scope};
 use pursuitd::timing::Periodic;
 
 use common::{TestPrefix, fig12_initial, joint_state, observation};
 
 #[global_allocator]
-static A: CountingAlloc = CountingAlloc;
+static A: PoolAlloc<CountingAlloc> = PoolAlloc::new(CountingAlloc);
 
+/// Ticks before counting (pool enabled, as on the daemon's control thread).
 const WARMUP: usize = 200;
+/// Counted ticks with the pool enabled.
 const COUNTED: usize = 2000;
+/// Counted ticks with the pool disabled, after those.
+const UNPOOLED: usize = 500;
+const TOTAL: usize = WARMUP + COUNTED + UNPOOLED;
 
 #[test]
 fn control_tick_allocates_nothing() {
@@ -89,13 +104,17 @@ fn control_tick_allocates_nothing() {
     let mut echo = (0u64, 0u64);
     let mut periodic = Periodic::new(1000.0).expect("1 kHz");
     let mut counted_allocs = 0usize;
+    let mut unpooled_allocs = 0usize;
+    let mut unpooled_commands = 0usize;
+    let mut pool_before = None;
+    let mut pool_after = None;
     let mut commands = 0u64;
     let mut plan_written = false;
     let mut obs_seq = 0;
     let mut silent_ticks = 0;
     let mut counted_commands = 0usize;
-    let mut per_send = Vec::with_capacity(1 + (WARMUP + COUNTED) / 20);
-    for k in 0..WARMUP + COUNTED {
+    let mut per_send = Vec::with_capacity(1 + TOTAL / 20);
+    for k in 0..TOTAL {
         let wake = periodic.wait();
         // Peer side (not counted): observation every 20 ms, state every tick, apply
         // the latest command like an ideal plant.
@@ -133,35 +152,94 @@ fn control_tick_allocates_nothing() {
             }
         }
 
+        let commanded = |c: &ControlLoop| c.last_output().flags & TICK_COMMAND != 0;
         if k < WARMUP {
+            let _pool = enabled_scope();
             control.tick(&wake);
-        } else {
-            counted_allocs += count_allocs(|| control.tick(&wake));
-            if control.last_output().flags & TICK_COMMAND != 0 {
+        } else if k < WARMUP + COUNTED {
+            if k == WARMUP {
+                pool_before = Some(A.stats());
+            }
+            counted_allocs += {
+                let _pool = enabled_scope();
+                count_allocs(|| control.tick(&wake))
+            };
+            if k == WARMUP + COUNTED - 1 {
+                pool_after = Some(A.stats());
+            }
+            if commanded(&control) {
                 counted_commands += 1;
+            }
+        } else {
+            unpooled_allocs += count_allocs(|| control.tick(&wake));
+            if commanded(&control) {
+                unpooled_commands += 1;
             }
         }
         if control.last_output().flags & TICK_COMMAND == 0 {
             silent_ticks += 1;
         }
     }
-    // iceoryx2's own cost of one send, the same for every send.
+    // iceoryx2's own cost of one send (pool disabled here), the same for every send.
     let send_cost = per_send[per_send.len() / 2];
     assert!(
         per_send[5..].iter().all(|&n| n == send_cost),
         "{per_send:?}"
     );
     assert!(send_cost <= 1, "iceoryx2 send allocates {send_cost}");
+
+    // Pool enabled: nothing reaches the system allocator, the pool served iceoryx2's
+    // box, one per command, and gave every block back.
+    let (before, after) = (
+        pool_before.expect("stats before"),
+        pool_after.expect("stats after"),
+    );
     assert_eq!(
-        counted_allocs,
-        counted_commands * send_cost,
-        "allocations in {COUNTED} ticks with {counted_commands} commands published \
-         (iceoryx2 send: {send_cost} each): the tick's own code must allocate nothing"
+        counted_allocs, 0,
+        "system allocations in {COUNTED} ticks with the pool enabled \
+         ({counted_commands} commands, pool {before:?} -> {after:?})"
+    );
+    assert_eq!(
+        after.served - before.served,
+        (counted_commands * send_cost) as u64,
+        "pool blocks served in {COUNTED} ticks with {counted_commands} commands \
+         (iceoryx2 send: {send_cost} each): the tick's own code allocates nothing"
+    );
+    assert_eq!(after.misses, before.misses, "pool exhausted: {after:?}");
+    assert_eq!(
+        after.oversize, before.oversize,
+        "too large for a block: {after:?}"
+    );
+    assert_eq!(
+        after.in_use, before.in_use,
+        "blocks kept by the ticks: {before:?} -> {after:?}"
+    );
+    assert!(
+        after.high_water <= before.in_use + 2 && after.high_water < BLOCKS,
+        "each box is freed when its sample is sent: {after:?}"
+    );
+
+    // Pool disabled: the same ticks reach the system allocator, once per command (so
+    // the zero above is the pool's doing, not a blind counter).
+    assert!(
+        unpooled_commands > UNPOOLED / 2,
+        "{unpooled_commands} commands"
+    );
+    assert_eq!(
+        unpooled_allocs,
+        unpooled_commands * send_cost,
+        "system allocations in {UNPOOLED} ticks without the pool, \
+         {unpooled_commands} commands (iceoryx2 send: {send_cost} each)"
+    );
+    assert!(
+        unpooled_allocs >= unpooled_commands,
+        "iceoryx2 no longer allocates per send ({unpooled_allocs} in \
+         {unpooled_commands} commands): the pool is no longer needed, update this test"
     );
     // A stalled test thread can make the plant look lost for a few ticks; most ticks
     // must have commanded.
     assert!(
-        silent_ticks < (WARMUP + COUNTED) / 10,
+        silent_ticks < TOTAL / 10,
         "{silent_ticks} ticks without a command"
     );
 
@@ -182,7 +260,7 @@ fn control_tick_allocates_nothing() {
     );
     collector.drain();
     let s = collector.summary();
-    assert_eq!(s.ticks, (WARMUP + COUNTED) as u64);
+    assert_eq!(s.ticks, TOTAL as u64);
     assert!(s.metric(Metric::ObservationToCommand).count > 50);
     assert!(s.metric(Metric::CommandToState).count > 500);
     let mut phases = Vec::new();

@@ -94,7 +94,6 @@ fn control_thread(
     sink: crate::stats::TickSink,
     shared: Arc<Shared>,
 ) -> Result<(), DaemonError> {
-    crate::tick_pool::enable_for_current_thread();
     let node = open_node::<ipc::Service>(&iox, "pursuitd-control")
         .map_err(|e| DaemonError::ipc("control thread", e))?;
     let (params, events) = logic_parts;
@@ -104,6 +103,9 @@ fn control_thread(
     let mut periodic = Periodic::new(settings.rate_hz)?;
     let report = rt::apply(&rt_config);
     let _ = shared.rt.set(report);
+    // From here on the control thread's small allocations (iceoryx2's per-send box)
+    // come from the fixed pool, not malloc; set-up above used malloc.
+    crate::tick_pool::enable_for_current_thread();
     control.run(&mut periodic);
     control.send_final_hold();
     Ok(())

@@ -2,8 +2,8 @@
 //! everything else, and a keep-awake spinner that stops the control CPU from idling.
 //!
 //! Why (measured with `pursuit run --json` on the 2-vCPU KVM guest the README
-//! names): with no pinning the tick's compute p99 was 22-32 us over six runs, with a
-//! p50 of 3-4 us. Every stage of the slow ticks was about four times slower, not one
+//! names, with a per-stage timing probe in the tick): with no pinning the tick's
+//! compute p99 was 22-32 us over six runs, with a p50 of 3-4 us. Every stage of the slow ticks was about four times slower, not one
 //! stage: the CPU came back cold. Two causes, both fixed here:
 //! - the other threads (planner, status, the plant's arm and scene threads, the
 //!   client) ran on the control thread's CPU between ticks and evicted its caches:

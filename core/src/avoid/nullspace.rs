@@ -62,17 +62,19 @@ pub fn gradient(
         if !(o.centre.x.is_finite() && o.centre.y.is_finite()) {
             continue;
         }
+        // Nearest by squared distance (one square root per obstacle, not per pair).
         let mut best: Option<(usize, f64)> = None;
         for (idx, c) in cps[..count].iter().enumerate() {
             if !movable_in_null_space(idx, n) {
                 continue;
             }
-            let d = (c.position - o.centre).norm();
-            if d.is_finite() && best.is_none_or(|(_, bd)| d < bd) {
-                best = Some((idx, d));
+            let d2 = (c.position - o.centre).norm_squared();
+            if d2.is_finite() && best.is_none_or(|(_, bd2)| d2 < bd2) {
+                best = Some((idx, d2));
             }
         }
-        let Some((idx, d)) = best else { continue };
+        let Some((idx, d2)) = best else { continue };
+        let d = d2.sqrt();
         let k = weight(d, p.d_min, p.r_safe);
         if k == 0.0 {
             continue;

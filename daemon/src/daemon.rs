@@ -107,6 +107,7 @@ fn control_thread(
     // come from the fixed pool, not malloc; set-up above used malloc.
     crate::tick_pool::enable_for_current_thread();
     control.run(&mut periodic);
+    crate::tick_pool::disable_for_current_thread();
     control.send_final_hold();
     Ok(())
 }

@@ -55,7 +55,7 @@ fn main() -> ExitCode {
 fn log_pool_stats() {
     let p = ALLOC.stats();
     tracing::info!(
-        "allocation pool: {} blocks served, {} fell back (pool full), {} too large; {} of {} in use, high-water {}",
+        "control-thread allocation pool: {} blocks served, {} fell back (pool full), {} larger than a block (system allocator: iceoryx2 setting up a connection when a peer's port appeared or went); {} of {} in use, high-water {}",
         p.served,
         p.misses,
         p.oversize,

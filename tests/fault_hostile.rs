@@ -34,7 +34,7 @@ use common::{Ipc, Recorder};
 use pursuit_core::scenario::Scenario;
 use pursuit_interface::plant_to_daemon::JOINT_STATE_HOLDING_WATCHDOG;
 use pursuit_interface::{
-    DaemonStatus, JointCommand, JointState, Message, Observation, Phase, RejectReason, open_node,
+    DaemonStatus, JointCommand, JointState, Message, Observation, RejectReason, open_node,
     publisher, subscriber,
 };
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -296,14 +296,7 @@ fn hostile_publisher_at_10_khz_changes_nothing_and_is_counted() {
         &["--prefix", &prefix, "--config", &plant_cfg],
         &dir.join("p.log"),
     );
-    let tracking = status.wait_for(Duration::from_secs(20), 0, |m| {
-        common::phase_of(m) == Some(Phase::Tracking)
-    });
-    assert!(
-        tracking.is_some(),
-        "never tracking: {}",
-        common::log_text(&dir.join("d.log"))
-    );
+    common::wait_tracking(&status, &dir.join("d.log"));
     let daemon_pid = d.pid() as u32;
     let stop = AtomicBool::new(false);
 

@@ -12,7 +12,7 @@ mod common;
 
 use common::{Recorder, ms};
 use pursuit_interface::plant_to_daemon::JOINT_STATE_HOLDING_WATCHDOG;
-use pursuit_interface::{DaemonStatus, GroundTruth, JointCommand, JointState, Phase};
+use pursuit_interface::{DaemonStatus, GroundTruth, JointCommand, JointState};
 use std::time::Duration;
 
 /// fig11-36 (object at 36 mm/s, no obstacles, no prediction): the arm tracks from
@@ -44,14 +44,7 @@ fn daemon_killed_during_tracking_plant_holds_and_a_new_daemon_resumes_and_grasps
     let mut d = common::daemon(&prefix, &dir, "d1.log", SCENARIO);
     let mut a = common::arm(&prefix, &dir, "a.log", SCENARIO);
     let mut s = common::scene(&prefix, &dir, "s.log", SCENARIO);
-    let tracking = status.wait_for(Duration::from_secs(20), 0, |m| {
-        common::phase_of(m) == Some(Phase::Tracking)
-    });
-    assert!(
-        tracking.is_some(),
-        "never tracking: {}",
-        common::log_text(&dir.join("d1.log"))
-    );
+    common::wait_tracking(&status, &dir.join("d1.log"));
     std::thread::sleep(Duration::from_millis(250));
     let old_pid = d.pid() as u32;
     let kill_ns = common::kill9(&mut d);

@@ -36,14 +36,7 @@ fn plant_killed_during_tracking_is_detected_commanded_nothing_and_resumed() {
     let mut a = common::arm(&prefix, &dir, "a1.log", &[]);
     let mut s = common::scene(&prefix, &dir, "s.log", &[]);
 
-    let tracking = status.wait_for(Duration::from_secs(20), 0, |m| {
-        common::phase_of(m) == Some(Phase::Tracking)
-    });
-    assert!(
-        tracking.is_some(),
-        "never tracking: {}",
-        common::log_text(&dir.join("d.log"))
-    );
+    common::wait_tracking(&status, &dir.join("d.log"));
     std::thread::sleep(Duration::from_millis(1200));
     let old_pid = a.pid() as u32;
     let kill_ns = common::kill9(&mut a);

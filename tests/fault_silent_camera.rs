@@ -31,14 +31,7 @@ fn silent_camera_holds_within_the_budget_and_tracking_resumes() {
     let mut d = common::daemon(&prefix, &dir, "d.log", &[]);
     let mut a = common::arm(&prefix, &dir, "a.log", &[]);
     let mut s = common::scene(&prefix, &dir, "s.log", &[]);
-    let tracking = status.wait_for(Duration::from_secs(20), 0, |m| {
-        common::phase_of(m) == Some(Phase::Tracking)
-    });
-    assert!(
-        tracking.is_some(),
-        "never tracking: {}",
-        common::log_text(&dir.join("d.log"))
-    );
+    common::wait_tracking(&status, &dir.join("d.log"));
     std::thread::sleep(Duration::from_millis(500));
 
     s.signal(Signal::SIGSTOP);

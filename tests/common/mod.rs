@@ -290,6 +290,19 @@ impl<T: pursuit_interface::Message> Drop for Recorder<T> {
     }
 }
 
+/// Waits up to 20 s for a status saying `tracking` (the fault tests' common start);
+/// panics with the daemon's log `daemon_log` if none comes.
+pub fn wait_tracking(status: &Recorder<pursuit_interface::DaemonStatus>, daemon_log: &Path) {
+    let tracking = status.wait_for(Duration::from_secs(20), 0, |m| {
+        phase_of(m) == Some(pursuit_interface::Phase::Tracking)
+    });
+    assert!(
+        tracking.is_some(),
+        "never tracking: {}",
+        log_text(daemon_log)
+    );
+}
+
 /// The daemon's phase in a status message.
 pub fn phase_of(s: &pursuit_interface::DaemonStatus) -> Option<pursuit_interface::Phase> {
     pursuit_interface::Phase::from_u32(s.phase)

@@ -11,14 +11,13 @@
 use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
-use pursuit_core::{MAX_OBSTACLES, Obstacle, Point};
 use pursuit_interface::daemon_to_plant::COMMAND_HOLD;
-use pursuit_interface::scene_to_daemon::{OBSERVATION_OBJECT_VALID, OBSTACLE_VALID};
 use pursuit_interface::{
-    DaemonStatus, Header, JointCommand, JointState, Observation, ObservedObstacle, Phase,
-    ServiceNames, iceoryx2_config, open_node, publisher, subscriber,
+    DaemonStatus, Header, JointCommand, JointState, Observation, Phase, ServiceNames,
+    iceoryx2_config, open_node, publisher, subscriber,
 };
 use pursuitd::clock::monotonic_ns;
+use pursuitd::scenario::ideal_observation;
 
 fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
@@ -70,25 +69,7 @@ fn main() -> anyhow::Result<()> {
             obs_seq += 1;
             let now = monotonic_ns();
             let t = (now - start_ns) as f64 * 1e-9;
-            let obj = scene.object_pose(t);
-            let mut truth = [Obstacle::still(Point::zeros(), 0.0); MAX_OBSTACLES];
-            let n = scene.obstacles_at(t, &mut truth).min(32);
-            let mut m = Observation {
-                header: Header::new(src + 1, obs_seq, now),
-                flags: OBSERVATION_OBJECT_VALID,
-                obstacle_count: n as u32,
-                object_pose: [obj.x, obj.y, obj.z],
-                ..Observation::default()
-            };
-            for j in 0..n {
-                m.obstacles[j] = ObservedObstacle {
-                    x_mm: truth[j].centre.x,
-                    y_mm: truth[j].centre.y,
-                    radius_mm: truth[j].radius,
-                    id: j as u32,
-                    flags: OBSTACLE_VALID,
-                };
-            }
+            let m = ideal_observation(&scene, t, Header::new(src + 1, obs_seq, now), 0);
             obs_pub.send(&m)?;
         }
         if Instant::now() >= next_print {

@@ -143,6 +143,41 @@ pub fn to_core_observation(v: &pursuit_interface::ValidObservation, out: &mut Co
     out.count = n;
 }
 
+/// The noise-free observation of `scene` at scene time `t` under `header`: the
+/// object valid, the first [`pursuit_interface::MAX_OBSERVED_OBSTACLES`] obstacles
+/// with ids `first_id`, `first_id + 1`, ... For fake scenes (tests, examples); the
+/// real one, with noise, is sim-plant's.
+pub fn ideal_observation(
+    scene: &pursuit_core::scene::Scene,
+    t: f64,
+    header: pursuit_interface::Header,
+    first_id: u32,
+) -> pursuit_interface::Observation {
+    use pursuit_interface::scene_to_daemon::{OBSERVATION_OBJECT_VALID, OBSTACLE_VALID};
+    let obj = scene.object_pose(t);
+    let mut truth = [Obstacle::still(Point::zeros(), 0.0); MAX_OBSTACLES];
+    let n = scene
+        .obstacles_at(t, &mut truth)
+        .min(pursuit_interface::MAX_OBSERVED_OBSTACLES);
+    let mut m = pursuit_interface::Observation {
+        header,
+        flags: OBSERVATION_OBJECT_VALID,
+        obstacle_count: n as u32,
+        object_pose: [obj.x, obj.y, obj.z],
+        ..pursuit_interface::Observation::default()
+    };
+    for (j, (slot, o)) in m.obstacles.iter_mut().zip(&truth[..n]).enumerate() {
+        *slot = pursuit_interface::ObservedObstacle {
+            x_mm: o.centre.x,
+            y_mm: o.centre.y,
+            radius_mm: o.radius,
+            id: first_id + j as u32,
+            flags: OBSTACLE_VALID,
+        };
+    }
+    m
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -8,10 +8,8 @@ use pursuit_core::pipeline::{PathChoice, PlanOutcome};
 use pursuit_core::scenario::Scenario;
 use pursuit_core::{Point, scene::Scene};
 use pursuit_interface::daemon_to_plant::COMMAND_HOLD;
-use pursuit_interface::scene_to_daemon::{OBSERVATION_OBJECT_VALID, OBSTACLE_VALID};
 use pursuit_interface::{
-    Header, JointCommand, JointState, Observation, ObservedObstacle, Phase, RejectReason, Topic,
-    ValidationParams,
+    Header, JointCommand, JointState, Observation, Phase, RejectReason, Topic, ValidationParams,
 };
 
 use super::*;
@@ -91,26 +89,8 @@ impl Rig {
     fn observation(&mut self) -> Observation {
         self.obs_seq += 1;
         let t = (self.now - T0) as f64 * 1e-9;
-        let obj = self.scene.object_pose(t);
-        let mut truth = [pursuit_core::Obstacle::still(Point::zeros(), 0.0); 64];
-        let n = self.scene.obstacles_at(t, &mut truth);
-        let mut m = Observation {
-            header: Header::new(9, self.obs_seq, self.now),
-            flags: OBSERVATION_OBJECT_VALID,
-            obstacle_count: n as u32,
-            object_pose: [obj.x, obj.y, obj.z],
-            ..Observation::default()
-        };
-        for j in 0..n {
-            m.obstacles[j] = ObservedObstacle {
-                x_mm: truth[j].centre.x,
-                y_mm: truth[j].centre.y,
-                radius_mm: truth[j].radius,
-                id: 100 + j as u32,
-                flags: OBSTACLE_VALID,
-            };
-        }
-        m
+        let header = Header::new(9, self.obs_seq, self.now);
+        crate::scenario::ideal_observation(&self.scene, t, header, 100)
     }
 
     /// One 1 ms tick; the ideal plant reaches each command (as in the simulator).

@@ -12,12 +12,10 @@ use std::time::Duration;
 use iceoryx2::prelude::*;
 use pursuit_core::scenario::builtin;
 use pursuit_core::scene::Scene;
-use pursuit_core::{MAX_OBSTACLES, Obstacle, Point};
 use pursuit_interface::daemon_to_plant::COMMAND_HOLD;
-use pursuit_interface::scene_to_daemon::{OBSERVATION_OBJECT_VALID, OBSTACLE_VALID};
 use pursuit_interface::{
-    Header, JointCommand, JointState, Observation, ObservedObstacle, ServiceNames, iceoryx2_config,
-    open_node, publisher, subscriber, transport,
+    Header, JointCommand, JointState, Observation, ServiceNames, iceoryx2_config, open_node,
+    publisher, subscriber, transport,
 };
 use pursuitd::clock::monotonic_ns;
 
@@ -107,26 +105,7 @@ pub fn joint_state(
 
 /// A noise-free observation of `scene` at scene time `t`, stamped `stamp`.
 pub fn observation(scene: &Scene, t: f64, source: u32, seq: u64, stamp: u64) -> Observation {
-    let obj = scene.object_pose(t);
-    let mut truth = [Obstacle::still(Point::zeros(), 0.0); MAX_OBSTACLES];
-    let n = scene.obstacles_at(t, &mut truth).min(32);
-    let mut m = Observation {
-        header: Header::new(source, seq, stamp),
-        flags: OBSERVATION_OBJECT_VALID,
-        obstacle_count: n as u32,
-        object_pose: [obj.x, obj.y, obj.z],
-        ..Observation::default()
-    };
-    for j in 0..n {
-        m.obstacles[j] = ObservedObstacle {
-            x_mm: truth[j].centre.x,
-            y_mm: truth[j].centre.y,
-            radius_mm: truth[j].radius,
-            id: 10 + j as u32,
-            flags: OBSTACLE_VALID,
-        };
-    }
-    m
+    pursuitd::scenario::ideal_observation(scene, t, Header::new(source, seq, stamp), 10)
 }
 
 /// Whether a command is finite and within the fake plant's limits.

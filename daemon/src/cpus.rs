@@ -155,6 +155,16 @@ pub fn allowed_cpus() -> Vec<usize> {
     rt::current_affinity().unwrap_or_default()
 }
 
+/// Pins the calling thread (and so every thread and child it spawns afterwards) to
+/// the CPUs `choice` gives a peer process ([`Layout::peer_process`] on [`allowed_cpus`]); returns them, or
+/// `None` when that means no pinning.
+pub fn pin_peer_process(choice: &CpuChoice) -> Result<Option<Vec<usize>>, RtError> {
+    match Layout::peer_process(choice, &allowed_cpus()) {
+        Some(cpus) => rt::pin_to_cpus(&cpus).map(|()| Some(cpus)),
+        None => Ok(None),
+    }
+}
+
 /// A `SCHED_IDLE` thread spinning on the given CPUs so they never halt; stopped and
 /// joined on drop.
 #[derive(Debug)]

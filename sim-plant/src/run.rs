@@ -185,12 +185,10 @@ pub fn run(opts: RunOptions, stop: &Arc<AtomicBool>) -> Result<RunReport, RunErr
     };
 
     // Before any thread: they inherit it.
-    let allowed = pursuitd::cpus::allowed_cpus();
-    if let Some(cpus) = pursuitd::cpus::Layout::peer_process(&cfg.rt.process_cpus, &allowed) {
-        match pursuitd::rt::pin_to_cpus(&cpus) {
-            Ok(()) => tracing::info!("process pinned to CPUs {cpus:?} (rt.process_cpus)"),
-            Err(e) => tracing::warn!("rt.process_cpus: {e}; running unpinned"),
-        }
+    match pursuitd::cpus::pin_peer_process(&cfg.rt.process_cpus) {
+        Ok(Some(cpus)) => tracing::info!("process pinned to CPUs {cpus:?} (rt.process_cpus)"),
+        Ok(None) => {}
+        Err(e) => tracing::warn!("rt.process_cpus: {e}; running unpinned"),
     }
     let (tx, rx) = mpsc::channel();
     let mut expected = 0;

@@ -344,12 +344,8 @@ pub fn execute(args: &RunArgs) -> Result<()> {
     // Off the CPU the daemon's control thread takes by default (sim-plant's
     // `rt.process_cpus = "auto"` rule), now that the children have started with the
     // full set: recording and drawing here must not cool that CPU's caches.
-    let allowed = pursuitd::cpus::allowed_cpus();
-    if let Some(cpus) =
-        pursuitd::cpus::Layout::peer_process(&pursuitd::cpus::CpuChoice::Auto, &allowed)
-    {
-        let _ = pursuitd::rt::pin_to_cpus(&cpus);
-    }
+    // Best effort: a refused pin only leaves the client where it was.
+    let _ = pursuitd::cpus::pin_peer_process(&pursuitd::cpus::CpuChoice::Auto);
     let mut rec = Recorder::new(arm, duration_s);
     let followed =
         wait_connected(&mut link, &mut kids, connect_timeout, &interrupted).and_then(|()| {

@@ -37,7 +37,6 @@ use pursuit_interface::{
     DaemonStatus, JointCommand, JointState, Message, Observation, RejectReason, open_node,
     publisher, subscriber,
 };
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 const KINDS: usize = 6;
@@ -199,12 +198,12 @@ impl Hostile {
 }
 
 /// Sends bad messages on the three topics at `rate_hz` each for `duration`.
-fn hostile(prefix: &str, rate_hz: f64, duration: Duration, stop: &AtomicBool) -> Sent {
+fn hostile(prefix: &str, rate_hz: f64, duration: Duration) -> Sent {
     let mut h = Hostile::open(prefix);
     let period = Duration::from_secs_f64(1.0 / rate_hz);
     let t0 = Instant::now();
     let mut next = t0;
-    while t0.elapsed() < duration && !stop.load(Ordering::Relaxed) {
+    while t0.elapsed() < duration {
         h.send_next();
         next += period;
         let now = Instant::now();
@@ -298,12 +297,11 @@ fn hostile_publisher_at_10_khz_changes_nothing_and_is_counted() {
     );
     common::wait_tracking(&status, &dir.join("d.log"));
     let daemon_pid = d.pid() as u32;
-    let stop = AtomicBool::new(false);
 
     // (a) 10 kHz for 5 s.
     let s0 = status_after(&status, common::monotonic_ns());
     let burst_start = common::monotonic_ns();
-    let fast = hostile(&prefix, 10_000.0, Duration::from_secs(5), &stop);
+    let fast = hostile(&prefix, 10_000.0, Duration::from_secs(5));
     let burst_end = common::monotonic_ns();
     std::thread::sleep(Duration::from_millis(20));
     let s1 = status_after(&status, common::monotonic_ns());

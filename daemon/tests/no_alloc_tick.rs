@@ -176,7 +176,7 @@ fn control_tick_allocates_nothing() {
                 unpooled_commands += 1;
             }
         }
-        if control.last_output().flags & TICK_COMMAND == 0 {
+        if !commanded(&control) {
             silent_ticks += 1;
         }
     }

@@ -11,7 +11,7 @@ use pursuitd::cli::Args;
 use pursuitd::config::load_settings;
 use pursuitd::scenario::{Algorithm, load_scenario};
 use pursuitd::shared::Shared;
-use pursuitd::tick_pool::PoolAlloc;
+use pursuitd::tick_pool::{PoolAlloc, PoolStats};
 
 /// The system allocator behind a small block pool that the control thread draws
 /// from, so a tick never calls malloc (iceoryx2 0.10 boxes a small `Rc` per send).
@@ -54,6 +54,12 @@ fn main() -> ExitCode {
 /// to the system allocator because every pool block was taken.
 fn log_pool_stats() {
     let p = ALLOC.stats();
+    if p == (PoolStats {
+        capacity: p.capacity,
+        ..PoolStats::default()
+    }) {
+        return; // the control loop never ran (e.g. a refused config): nothing to say
+    }
     tracing::info!(
         "control-thread allocation pool: {} blocks served, {} fell back (pool full), {} larger than a block (system allocator: iceoryx2 setting up a connection when a peer's port appeared or went); {} of {} in use, high-water {}",
         p.served,

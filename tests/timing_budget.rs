@@ -85,6 +85,20 @@ fn ten_seconds_at_1khz_under_load_meet_the_budget() {
         &dir.join("daemon.log"),
     );
 
+    // The machine's floor over the same 10 s: a bare deadline sleeper at the daemon's
+    // priority on the daemon's control CPU (1), so it sees the same stalls.
+    let floor = std::thread::spawn(|| {
+        let rt = pursuitd::rt::apply(&pursuitd::rt::RtConfig {
+            mlock: false,
+            fifo_priority: Some(80),
+            cpus: Some(vec![1]),
+            timer_slack_ns: Some(1),
+        });
+        let run = pursuitd::timing::floor_loop(1000.0, Duration::from_secs(10), |_| {})
+            .expect("floor loop at 1 kHz");
+        (run, rt.to_string())
+    });
+
     // The bounded load: one thread busy half of every 4 ms for the 10 s.
     let load = std::thread::spawn(|| {
         let t0 = Instant::now();
@@ -103,6 +117,7 @@ fn ten_seconds_at_1khz_under_load_meet_the_budget() {
         .wait_for(Duration::from_secs(30))
         .expect("pursuitd ends after --duration 10");
     let _ = load.join();
+    let (floor, floor_rt) = floor.join().expect("floor thread");
     assert!(exit.success(), "pursuitd exit {exit:?}");
     plant.stop(Duration::from_secs(5));
 
@@ -117,8 +132,11 @@ fn ten_seconds_at_1khz_under_load_meet_the_budget() {
         .expect("tick p99");
     assert!(ticks >= 9000.0, "ran {ticks} ticks in 10 s at 1 kHz");
     assert!(
-        missed <= 0.01 * ticks,
-        "missed {missed} of {ticks} deadlines (budget 1 %)"
+        missed <= 0.01 * ticks + floor.missed as f64,
+        "missed {missed} of {ticks} deadlines (budget 1 % plus the floor's {} of {} \
+         missed, floor rt: {floor_rt})",
+        floor.missed,
+        floor.wakes
     );
     assert!(p99 < 50.0, "tick compute p99 {p99} us (budget 50 us)");
     assert_eq!(

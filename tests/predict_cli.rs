@@ -1,4 +1,4 @@
-//! `pursuit predict` on files: good input, a bad line, a missing file.
+//! `pursuit predict` on files: good input (three columns), a bad line, a missing file.
 
 use pursuit_core::predict::PredictMode;
 use std::path::PathBuf;
@@ -43,17 +43,23 @@ fn good_file_gives_k_points() {
     for mode in PredictMode::ALL {
         let out = pursuit_client::predict_cmd::run(&input, 7, mode, 1.0, 40.0).expect("predicts");
         let lines: Vec<&str> = out.lines().collect();
-        assert_eq!(lines[0], "x,y");
+        assert_eq!(lines[0], "x,y,radius");
         assert_eq!(lines.len(), 8, "{mode}");
         // The line continues: the 7th predicted point is (5*46, 5*46).
         let last: Vec<f64> = lines[7]
             .split(',')
             .map(|v| v.parse().expect("a number"))
             .collect();
+        assert_eq!(last.len(), 3, "{mode}");
         assert!(
             (last[0] - 230.0).abs() < 1e-6 && (last[1] - 230.0).abs() < 1e-6,
             "{mode}: {last:?}"
         );
+        // The radius: none for the paper's methods, else about zero on an exact line.
+        match mode {
+            PredictMode::Paper | PredictMode::Signed => assert!(last[2].is_nan(), "{mode}"),
+            _ => assert!(last[2].is_finite() && last[2] < 1e-3, "{mode}: {last:?}"),
+        }
     }
 }
 
@@ -63,7 +69,7 @@ fn bad_number_names_the_line() {
     let mut text = line_csv(10);
     text = text.replace("25,25", "25,2x5"); // data line 6 -> file line 7
     let input = dir.write("bad.csv", &text);
-    let e = pursuit_client::predict_cmd::run(&input, 5, PredictMode::Best, 1.0, 40.0)
+    let e = pursuit_client::predict_cmd::run(&input, 5, PredictMode::Poly, 1.0, 40.0)
         .expect_err("bad number");
     let msg = format!("{e:#}");
     assert!(msg.contains("line 7"), "{msg}");
@@ -75,7 +81,7 @@ fn bad_number_names_the_line() {
 fn missing_file_is_named() {
     let dir = TempDir::new("missing");
     let input = dir.0.join("nope.csv");
-    let e = pursuit_client::predict_cmd::run(&input, 5, PredictMode::Best, 1.0, 40.0)
+    let e = pursuit_client::predict_cmd::run(&input, 5, PredictMode::Poly, 1.0, 40.0)
         .expect_err("missing file");
     assert!(format!("{e:#}").contains("nope.csv"), "{e:#}");
 }
@@ -88,29 +94,36 @@ fn bad_flags_and_too_few_points_are_refused() {
         pursuit_client::predict_cmd::run(&input, k, mode, dx, cutoff).map_err(|e| format!("{e:#}"))
     };
     assert!(
-        run(0, PredictMode::Best, 1.0, 40.0)
+        run(0, PredictMode::Poly, 1.0, 40.0)
             .expect_err("k 0")
             .contains("--horizon")
     );
     assert!(
-        run(10_001, PredictMode::Best, 1.0, 40.0)
+        run(10_001, PredictMode::Poly, 1.0, 40.0)
             .expect_err("k big")
             .contains("--horizon")
     );
     assert!(
-        run(5, PredictMode::Best, 0.0, 40.0)
+        run(5, PredictMode::Poly, 0.0, 40.0)
             .expect_err("dx")
             .contains("--dx")
     );
     assert!(
-        run(5, PredictMode::Best, 1.0, 1.0)
+        run(5, PredictMode::Poly, 1.0, 1.0)
             .expect_err("cutoff")
             .contains("--cutoff")
     );
     let e = run(5, PredictMode::Paper, 1.0, 40.0).expect_err("too few");
     assert!(e.contains("too few points") && e.contains("two.csv"), "{e}");
     assert_eq!(
-        run(3, PredictMode::Best, 1.0, 40.0)
+        run(3, PredictMode::Multi, 1.0, 40.0)
+            .expect("2 points suffice")
+            .lines()
+            .count(),
+        4
+    );
+    assert_eq!(
+        run(3, PredictMode::Poly, 1.0, 40.0)
             .expect("2 points suffice")
             .lines()
             .count(),

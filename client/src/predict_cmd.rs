@@ -2,12 +2,14 @@
 //!
 //! Input: one `x,y` pair per line (mm, oldest first, one line per sample). The
 //! first line may be a header (it is taken as one when it is not numeric); blank
-//! lines are ignored; fields are trimmed. Output: `x,y` then one line per
-//! predicted point.
+//! lines are ignored; fields are trimmed. Output: `x,y,radius` then one line per
+//! predicted point: the point (mm) and its 1-sigma radius (mm; the true point is
+//! inside it with probability 39.3 % under the predictor's error model; `NaN`
+//! for the `paper` and `signed` modes, which have none).
 
 use anyhow::{Context, bail};
 use pursuit_core::Point;
-use pursuit_core::predict::{PredictMode, PredictParams, Predictor};
+use pursuit_core::predict::{FilterParams, PredictMode, PredictParams, Predictor};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -23,13 +25,13 @@ pub struct PredictArgs {
     /// Points to predict (1 to 10000).
     #[arg(long, value_name = "K", default_value_t = 20)]
     pub horizon: usize,
-    /// Predictor: paper, signed or best.
-    #[arg(long, value_name = "MODE", default_value_t = PredictMode::Best)]
+    /// Predictor: multi, poly (formerly best), paper or signed.
+    #[arg(long, value_name = "MODE", default_value_t = PredictMode::default())]
     pub mode: PredictMode,
-    /// Spline filter sample interval, mm.
+    /// Spline filter sample interval, mm (paper and signed modes).
     #[arg(long, value_name = "MM", default_value_t = 1.0)]
     pub dx: f64,
-    /// Spline filter cut-off length, mm (must exceed --dx).
+    /// Spline filter cut-off length, mm (paper and signed modes; must exceed --dx).
     #[arg(long, value_name = "MM", default_value_t = 40.0)]
     pub cutoff: f64,
 }
@@ -70,18 +72,21 @@ pub fn run(
     }
     let params = PredictParams {
         mode,
-        dx_mm: dx,
-        cutoff_mm: cutoff,
+        filter: FilterParams {
+            dx_mm: dx,
+            cutoff_mm: cutoff,
+        },
         ..PredictParams::default()
     };
     let mut predictor = Predictor::new(params, observed.len())?;
     let mut out = vec![Point::zeros(); horizon];
+    let mut radius = vec![0.0; horizon];
     predictor
-        .predict(&observed, &mut out)
+        .predict_with_radius(&observed, &mut out, &mut radius)
         .with_context(|| format!("cannot predict from {}", input.display()))?;
-    let mut csv = String::from("x,y\n");
-    for p in &out {
-        writeln!(csv, "{},{}", p.x, p.y)?;
+    let mut csv = String::from("x,y,radius\n");
+    for (p, r) in out.iter().zip(&radius) {
+        writeln!(csv, "{},{},{}", p.x, p.y, r)?;
     }
     Ok(csv)
 }
@@ -147,11 +152,15 @@ mod tests {
                 cli.args.dx,
                 cli.args.cutoff
             ),
-            (20, PredictMode::Best, 1.0, 40.0)
+            (20, PredictMode::Multi, 1.0, 40.0)
         );
         let cli = Cli::try_parse_from(["predict", "--input", "p.csv", "--mode", "paper"])
             .expect("parses");
         assert_eq!(cli.args.mode, PredictMode::Paper);
+        // The former name of `poly`.
+        let cli =
+            Cli::try_parse_from(["predict", "--input", "p.csv", "--mode", "best"]).expect("parses");
+        assert_eq!(cli.args.mode, PredictMode::Poly);
         let e = Cli::try_parse_from(["predict", "--input", "p", "--mode", "kalman"])
             .expect_err("bad mode");
         assert!(e.to_string().contains("kalman"));

@@ -7,11 +7,19 @@
 //! as well (the paper's count). Run `r` of a curve uses `Noise::new(base + r)` at
 //! every sigma and for every mode (common random numbers: the modes and the noise
 //! levels see the same draws, scaled), so the output is the same on every run.
+//!
+//! A second table runs every mode, and each of the `multi` mode's motion models
+//! alone, on our own test family ([`pursuit_core::predict::family`]), and gives
+//! the share of true future points inside the `multi` and `poly` modes' 1-sigma
+//! radius (an isotropic Gaussian promises 39.3 %).
 
 use super::{Section, figure_path};
 use crate::plot::{Figure, Legend, palette};
 use pursuit_core::Point;
-use pursuit_core::predict::{PredictMode, PredictParams, Predictor, Ssi, ssi};
+use pursuit_core::predict::family::{Curve as FamilyCurve, FAMILY};
+use pursuit_core::predict::multi::MultiParams;
+use pursuit_core::predict::multi::models::Model;
+use pursuit_core::predict::{FilterParams, PredictMode, PredictParams, Predictor, Ssi, paper, ssi};
 use pursuit_core::scene::Noise;
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -127,7 +135,8 @@ pub struct Row {
     pub ssi_last: f64,
 }
 
-/// A predictor for the experiments (paper filter parameters, default best mode).
+/// A predictor for the experiments (paper filter parameters, each mode's
+/// default parameters).
 fn predictor(mode: PredictMode) -> anyhow::Result<Predictor> {
     let params = PredictParams {
         mode,
@@ -262,8 +271,7 @@ fn figures(dir: &Path) -> anyhow::Result<Vec<std::path::PathBuf>> {
     for curve in Curve::ALL {
         let observed = curve.observe(0, sigma);
         let mut filtered = vec![Point::zeros(); OBSERVED];
-        predictor(PredictMode::Paper)?
-            .filtered(&observed, &mut filtered)
+        paper::filtered(&FilterParams::default(), &observed, &mut filtered)
             .map_err(|e| anyhow::anyhow!("filter: {e}"))?;
         let truth: Vec<Point> = (0..OBSERVED + HORIZON).map(|j| curve.point(j)).collect();
         let mut fig = Figure::new(
@@ -320,14 +328,229 @@ fn figures(dir: &Path) -> anyhow::Result<Vec<std::path::PathBuf>> {
 pub fn run(out: Option<&Path>) -> anyhow::Result<Section> {
     let rows = rows()?;
     let closest = closest_sigma()?;
+    let family = family_rows()?;
     let figures = match out {
         Some(dir) => figures(dir)?,
         None => Vec::new(),
     };
+    let mut json = serde_json::to_value(&rows)?;
+    if let Some(array) = json.as_array_mut() {
+        for r in &family {
+            array.push(serde_json::to_value(r)?);
+        }
+    }
     Ok(Section {
         name: "prediction",
-        rows: serde_json::to_value(&rows)?,
-        table: table(&rows, closest),
+        rows: json,
+        table: table(&rows, closest) + "\n" + &family_table(&family),
         figures,
     })
+}
+
+/// Noise levels of the family table, mm.
+pub const FAMILY_SIGMAS_MM: [f64; 2] = [0.5, 1.0];
+/// Experiments per family row.
+pub const FAMILY_RUNS: usize = 200;
+/// The row that draws a new random curve per run (seed `1000 + run`).
+pub const RANDOM_EACH: &str = "random_each";
+
+/// One row of the family table: every mode and every single model on one
+/// curve at one noise level.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FamilyRow {
+    /// Always `family` (the Table 3 rows have no such key).
+    pub table: &'static str,
+    /// Curve name (`fig9_<curve>`, [`FAMILY`] names, or [`RANDOM_EACH`]).
+    pub curve: String,
+    /// Noise per axis, mm.
+    pub sigma_mm: f64,
+    /// Experiments averaged.
+    pub runs: usize,
+    /// Mean SSI per mode, in [`PredictMode::ALL`] order, as `(mode, SSI)`.
+    pub modes: Vec<(&'static str, f64)>,
+    /// Mean SSI of each of the `multi` mode's models alone, in [`Model::ALL`]
+    /// order, as `(model, SSI)`.
+    pub models: Vec<(&'static str, f64)>,
+    /// Share of true future points inside the predicted 1-sigma radius, %, for
+    /// the modes with an error model, as `(mode, %)`.
+    pub inside_pct: Vec<(&'static str, f64)>,
+}
+
+impl FamilyRow {
+    /// The best single model and its mean SSI.
+    pub fn best_model(&self) -> (&'static str, f64) {
+        self.models.iter().copied().fold(
+            ("-", f64::NEG_INFINITY),
+            |b, m| if m.1 > b.1 { m } else { b },
+        )
+    }
+
+    /// The mean SSI of `mode`.
+    pub fn mode(&self, mode: PredictMode) -> f64 {
+        self.modes
+            .iter()
+            .find(|(m, _)| *m == mode.name())
+            .map_or(f64::NAN, |m| m.1)
+    }
+}
+
+/// A path of the family table.
+#[derive(Debug, Clone, Copy)]
+enum Source {
+    /// A curve of Fig. 9, named `fig9_<name>`.
+    Fig9(Curve),
+    /// A curve of the test family.
+    Family(FamilyCurve),
+    /// A new random curve per run.
+    RandomEach,
+}
+
+impl Source {
+    fn name(self) -> String {
+        match self {
+            Source::Fig9(c) => format!("fig9_{}", c.name()),
+            Source::Family(c) => c.name(),
+            Source::RandomEach => RANDOM_EACH.into(),
+        }
+    }
+
+    /// The path (observed then true points) of run `run`.
+    fn points(self, run: usize) -> Vec<Point> {
+        let n = OBSERVED + HORIZON;
+        match self {
+            Source::Fig9(c) => (0..n).map(|j| c.point(j)).collect(),
+            Source::Family(c) => c.points(n),
+            Source::RandomEach => FamilyCurve::Random(1000 + run as u64).points(n),
+        }
+    }
+}
+
+/// Every family row: the Fig. 9 curves, [`FAMILY`] and [`RANDOM_EACH`] at each
+/// sigma. Run `r` of row `i` uses `Noise::new(200_000 + 1000 i + r)`.
+pub fn family_rows() -> anyhow::Result<Vec<FamilyRow>> {
+    let curves: Vec<(String, Source)> = Curve::ALL
+        .into_iter()
+        .map(Source::Fig9)
+        .chain(FAMILY.into_iter().map(Source::Family))
+        .chain([Source::RandomEach])
+        .map(|s| (s.name(), s))
+        .collect();
+    // The modes, then each model alone (the multi mode restricted to it).
+    let mut predictors: Vec<Predictor> = PredictMode::ALL
+        .into_iter()
+        .map(predictor)
+        .collect::<anyhow::Result<_>>()?;
+    for m in Model::ALL {
+        let params = PredictParams {
+            mode: PredictMode::Multi,
+            multi: MultiParams::only(m),
+            ..PredictParams::default()
+        };
+        predictors.push(
+            Predictor::new(params, OBSERVED)
+                .map_err(|e| anyhow::anyhow!("predictor ({}): {e}", m.name()))?,
+        );
+    }
+    let modes = PredictMode::ALL.len();
+    let with_radius = [PredictMode::Multi, PredictMode::Poly];
+    let mut rows = Vec::new();
+    for sigma_mm in FAMILY_SIGMAS_MM {
+        for (index, (name, curve)) in curves.iter().enumerate() {
+            let mut sum = vec![0.0; predictors.len()];
+            let mut inside = [0usize; 2];
+            let mut out = vec![Point::zeros(); HORIZON];
+            let mut radius = vec![0.0; HORIZON];
+            for run in 0..FAMILY_RUNS {
+                let pts = curve.points(run);
+                let mut noise = Noise::new(200_000 + 1_000 * index as u64 + run as u64);
+                let observed: Vec<Point> = pts[..OBSERVED]
+                    .iter()
+                    .map(|p| p + noise.point(sigma_mm))
+                    .collect();
+                let truth = &pts[OBSERVED..];
+                for (k, p) in predictors.iter_mut().enumerate() {
+                    p.predict_with_radius(&observed, &mut out, &mut radius)
+                        .map_err(|e| anyhow::anyhow!("{name}: prediction: {e}"))?;
+                    sum[k] += ssi(&out, truth, R_S_MM).mean;
+                    if let Some(slot) = with_radius
+                        .iter()
+                        .position(|m| k < modes && PredictMode::ALL[k] == *m)
+                    {
+                        inside[slot] += out
+                            .iter()
+                            .zip(truth)
+                            .zip(&radius)
+                            .filter(|((o, t), r)| (*o - *t).norm() <= **r)
+                            .count();
+                    }
+                }
+            }
+            let n = FAMILY_RUNS as f64;
+            let points = (FAMILY_RUNS * HORIZON) as f64;
+            rows.push(FamilyRow {
+                table: "family",
+                curve: name.clone(),
+                sigma_mm,
+                runs: FAMILY_RUNS,
+                modes: PredictMode::ALL
+                    .into_iter()
+                    .zip(&sum)
+                    .map(|(m, s)| (m.name(), s / n))
+                    .collect(),
+                models: Model::ALL
+                    .into_iter()
+                    .zip(&sum[modes..])
+                    .map(|(m, s)| (m.name(), s / n))
+                    .collect(),
+                inside_pct: with_radius
+                    .into_iter()
+                    .zip(inside)
+                    .map(|(m, k)| (m.name(), 100.0 * k as f64 / points))
+                    .collect(),
+            });
+        }
+    }
+    Ok(rows)
+}
+
+fn family_table(rows: &[FamilyRow]) -> String {
+    let mut t = format!(
+        "Beyond the paper: every mode and model on Fig. 9's curves and our test family ({OBSERVED} observed, {HORIZON} predicted, r_s = {R_S_MM} mm, {FAMILY_RUNS} runs, mean SSI)\n"
+    );
+    let Some(first) = rows.first() else {
+        return t;
+    };
+    t += &format!("{:<15} {:<5} |", "curve", "sigma");
+    for (m, _) in &first.modes {
+        t += &format!(" {m:<6}");
+    }
+    t += " |";
+    for (m, _) in &first.models {
+        t += &format!(" {m:<6}");
+    }
+    t += " | best single  | inside r:";
+    for (m, _) in &first.inside_pct {
+        t += &format!(" {m:<6}");
+    }
+    t += "\n";
+    for r in rows {
+        t += &format!("{:<15} {:<5.2} |", r.curve, r.sigma_mm);
+        for (_, v) in &r.modes {
+            t += &format!(" {v:.4}");
+        }
+        t += " |";
+        for (_, v) in &r.models {
+            t += &format!(" {v:.4}");
+        }
+        let (name, best) = r.best_model();
+        t += &format!(" | {best:.4} {name:<5} |          ");
+        for (_, v) in &r.inside_pct {
+            t += &format!(" {v:>5.1}%");
+        }
+        t += "\n";
+    }
+    t += &format!(
+        "{RANDOM_EACH}: a new random smooth curve per run (seed 1000 + run); inside r: share of true future points within the predicted 1-sigma radius (an isotropic Gaussian promises 39.3 %)\n"
+    );
+    t
 }

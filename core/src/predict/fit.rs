@@ -37,6 +37,22 @@ pub struct Fit {
     /// `(G^-1)[2][2]`, G the normal matrix in `s` (variance factor of `c2`); 0
     /// below degree 2.
     pub var_c2: f64,
+    /// The moments `(m, sum s^2, sum s^4)` of the normal matrix.
+    moments: [f64; 3],
+}
+
+impl Fit {
+    /// `phi(t)^T G^-1 phi(t)`: the variance of the fitted value at abscissa `t`
+    /// in units of the noise variance (`phi = (1, s, s^2)` up to the degree).
+    pub fn leverage(&self, t: f64) -> f64 {
+        let [m, s2, s4] = self.moments;
+        let s = (t - self.poly.centre) / self.poly.scale;
+        match self.degree {
+            0 => 1.0 / m,
+            1 => 1.0 / m + s * s / s2,
+            _ => (s4 - 2.0 * s2 * s * s + m * s.powi(4)) / (m * s4 - s2 * s2) + s * s / s2,
+        }
+    }
 }
 
 /// Fits `ys[k]` at abscissa `first + k` with degree `min(degree, 2, ys.len() - 1)`.
@@ -84,6 +100,7 @@ pub fn fit(first: f64, ys: &[f64], degree: usize) -> Option<Fit> {
         degree,
         rss,
         var_c2,
+        moments: [mf, s2, s4],
     })
 }
 
@@ -128,6 +145,25 @@ mod tests {
             }
             let rss = (a * coef - DVector::from_column_slice(&ys)).norm_squared();
             assert!((fit.rss - rss).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn leverage_matches_the_dense_formula() {
+        let ys = [1.0, 3.5, 2.0, 8.0, 7.5, 4.0, 9.0];
+        for degree in 0..=2 {
+            let m = ys.len();
+            let a = DMatrix::from_fn(m, degree + 1, |r, c| (1.0 + r as f64).powi(c as i32));
+            let g_inv = (a.transpose() * &a).try_inverse().expect("regular");
+            let f = fit(1.0, &ys, degree).expect("non-empty");
+            for t in [0.0f64, 4.0, 12.0] {
+                let phi = DVector::from_fn(degree + 1, |c, _| t.powi(c as i32));
+                let dense = (phi.transpose() * &g_inv * &phi)[(0, 0)];
+                assert!(
+                    (f.leverage(t) - dense).abs() < 1e-9 * dense.max(1.0),
+                    "{degree} {t}"
+                );
+            }
         }
     }
 

@@ -1,28 +1,40 @@
 //! Path prediction (eqs. 14-20) and the SSI metric (eq. 31).
 //!
-//! Three modes, selected by [`PredictParams::mode`]:
+//! Four modes, one module each, registered once in [`predictors!`] below:
 //!
-//! - [`PredictMode::Paper`]: the literal method (eqs. 12-20), see [`paper`]: spline
-//!   filter, unsigned turning angles (arccos, eq. 14), quadratic fit of the angles
-//!   and linear fit of the step ratios, extrapolation by rotating the last filtered
-//!   step. It reproduces Table 3 for the line and the circle, but only by an
-//!   accident of the filter's end effect that works for clockwise turns only.
-//! - [`PredictMode::Signed`]: the same with the signed turning angle
+//! - `paper` ([`paper::Literal`]): the literal method (eqs. 12-20): spline
+//!   filter, unsigned turning angles (arccos, eq. 14), quadratic fit of the
+//!   angles and linear fit of the step ratios, extrapolation by rotating the last
+//!   filtered step. It reproduces Table 3 for the line and the circle, but only
+//!   by an accident of the filter's end effect that works for clockwise turns.
+//! - `signed` ([`paper::Signed`]): the same with the signed turning angle
 //!   `atan2(a_i x a_{i+1}, a_i . a_{i+1})`: both turning directions alike, but
 //!   without the accident it turns the wrong way on circles (see [`paper`]).
-//! - [`PredictMode::Best`] (the default): our own design, see [`best`]: a least-squares
-//!   polynomial in time over the recent raw observations, degree 2 when the data
-//!   show a significant quadratic term, else 1. It avoids the spline filter's end
-//!   effect that makes the literal method fail on the combined curve.
+//! - `poly` ([`poly::Poly`]): a windowed least-squares polynomial in time over
+//!   the recent raw observations, degree 2 when the data show a significant
+//!   quadratic term, else 1. It avoids the spline filter's end effect. Until the
+//!   `multi` mode it was the default, under the name `best` (still accepted).
+//! - `multi` ([`multi::Multi`], the default): five motion models (constant
+//!   velocity, acceleration, jerk, turn rate, turn rate with acceleration) and
+//!   likelihood-ratio tests that pick the one the window supports.
 //!
-//! All modes assume equally spaced observations in time (one per sample) and
-//! predict one point per future sample. No mode returns a NaN or infinite point:
-//! a result that overflows is an error ([`PredictError::NonFiniteResult`]).
-//! [`Predictor`] preallocates its buffers; `predict` does not allocate.
+//! Every mode predicts one point per future sample and a 1-sigma radius per
+//! point (NaN for `paper` and `signed`, which have no error model). All modes
+//! assume equally spaced observations in time. No mode returns a NaN or
+//! infinite point: a result that overflows is an error
+//! ([`PredictError::NonFiniteResult`]). [`Predictor`] preallocates its buffers;
+//! `predict` does not allocate.
+//!
+//! **Adding a predictor**: a module with a type implementing [`Method`] (its own
+//! parameters in a field of [`PredictParams`] if it has any), and one line in
+//! [`predictors!`]. Names, parsing, the mode list, the minimum point counts and
+//! the dispatch follow from that line.
 
-pub mod best;
+pub mod family;
 pub mod fit;
+pub mod multi;
 pub mod paper;
+pub mod poly;
 mod ssi;
 
 pub use ssi::{Ssi, ssi};
@@ -32,30 +44,103 @@ use crate::types::Point;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-/// Which predictor to run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum PredictMode {
-    /// The paper's method, read literally (eq. 14 with arccos).
-    Paper,
-    /// The paper's method with the signed turning angle.
-    Signed,
-    /// Our own predictor (least-squares polynomial in time), the default.
-    #[default]
-    Best,
+/// One predictor, statically dispatched through [`Predictor`].
+pub trait Method: Sized {
+    /// Fewest observations it accepts.
+    const MIN_POINTS: usize;
+
+    /// Builds it for up to `max_points` observations per call, with its own part
+    /// of `params`; refuses parameters it cannot work with.
+    fn new(params: &PredictParams, max_points: usize) -> Result<Self, PredictError>;
+
+    /// Predicts `out.len()` points, one per sample after the last observation,
+    /// from the observations `(xs, ys)` (mm, oldest first, at least
+    /// [`Method::MIN_POINTS`], finite), and, unless `radius` is empty (else it is
+    /// `out.len()` long), each point's 1-sigma radius in mm (NaN when the method
+    /// has no error model). Non-finite results are left for the caller to detect.
+    fn predict(
+        &mut self,
+        xs: &[f64],
+        ys: &[f64],
+        out: &mut [Point],
+        radius: &mut [f64],
+    ) -> Result<(), PredictError>;
 }
 
-impl PredictMode {
-    /// All modes, in the order tables list them.
-    pub const ALL: [PredictMode; 3] = [PredictMode::Paper, PredictMode::Signed, PredictMode::Best];
-
-    /// The name used in config, CLI and JSON (`paper`, `signed`, `best`).
-    pub fn name(self) -> &'static str {
-        match self {
-            PredictMode::Paper => "paper",
-            PredictMode::Signed => "signed",
-            PredictMode::Best => "best",
+/// The registry: `Variant = "name" | "alias" ... => Type`. Generates
+/// [`PredictMode`] (names, parsing, serde, [`PredictMode::ALL`],
+/// [`PredictMode::min_points`]) and the dispatch enum behind [`Predictor`].
+macro_rules! predictors {
+    ($( $(#[$doc:meta])* $variant:ident = $name:literal $(| $alias:literal)* => $ty:ty, )+) => {
+        /// Which predictor to run.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+        pub enum PredictMode {
+            $( $(#[$doc])* #[serde(rename = $name $(, alias = $alias)*)] $variant, )+
         }
+
+        impl PredictMode {
+            /// All modes, in the order tables list them.
+            pub const ALL: [PredictMode; [$($name),+].len()] = [$(PredictMode::$variant),+];
+
+            /// The name used in config, CLI and JSON.
+            pub fn name(self) -> &'static str {
+                match self { $(PredictMode::$variant => $name,)+ }
+            }
+
+            /// Former names still accepted when parsing.
+            pub fn aliases(self) -> &'static [&'static str] {
+                match self { $(PredictMode::$variant => &[$($alias),*],)+ }
+            }
+
+            /// Fewest observations the mode accepts.
+            pub fn min_points(self) -> usize {
+                match self { $(PredictMode::$variant => <$ty as Method>::MIN_POINTS,)+ }
+            }
+        }
+
+        /// The registered methods, one variant each.
+        #[derive(Debug, Clone)]
+        enum Engine {
+            $( $variant($ty), )+
+        }
+
+        impl Engine {
+            fn new(params: &PredictParams, max_points: usize) -> Result<Self, PredictError> {
+                Ok(match params.mode {
+                    $(PredictMode::$variant => Engine::$variant(<$ty>::new(params, max_points)?),)+
+                })
+            }
+
+            fn predict(
+                &mut self,
+                xs: &[f64],
+                ys: &[f64],
+                out: &mut [Point],
+                radius: &mut [f64],
+            ) -> Result<(), PredictError> {
+                match self { $(Engine::$variant(m) => m.predict(xs, ys, out, radius),)+ }
+            }
+        }
+    };
+}
+
+predictors! {
+    /// The paper's method, read literally (eq. 14 with arccos).
+    Paper = "paper" => paper::Literal,
+    /// The paper's method with the signed turning angle.
+    Signed = "signed" => paper::Signed,
+    /// A windowed least-squares polynomial (linear, or quadratic when significant);
+    /// the default before `multi`, then called `best`.
+    Poly = "poly" | "best" => poly::Poly,
+    /// Five motion models chosen by likelihood-ratio tests, with a calibrated radius.
+    Multi = "multi" => multi::Multi,
+}
+
+impl Default for PredictMode {
+    /// [`PredictMode::Multi`]: no worse than `poly` on the paper's curves and far
+    /// better on turning paths (README "Prediction").
+    fn default() -> Self {
+        PredictMode::Multi
     }
 }
 
@@ -67,49 +152,58 @@ impl std::fmt::Display for PredictMode {
 
 /// An unknown mode name.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
-#[error("unknown prediction mode `{0}` (expected paper, signed or best)")]
+#[error("unknown prediction mode `{0}` (expected one of {names})", names = mode_names())]
 pub struct UnknownMode(pub String);
+
+fn mode_names() -> String {
+    PredictMode::ALL.map(PredictMode::name).join(", ")
+}
 
 impl std::str::FromStr for PredictMode {
     type Err = UnknownMode;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let s = s.trim();
         PredictMode::ALL
             .into_iter()
-            .find(|m| m.name().eq_ignore_ascii_case(s.trim()))
+            .find(|m| {
+                m.name().eq_ignore_ascii_case(s)
+                    || m.aliases().iter().any(|a| a.eq_ignore_ascii_case(s))
+            })
             .ok_or_else(|| UnknownMode(s.to_string()))
     }
 }
 
-/// Prediction parameters.
+/// The spline filter of the `paper` and `signed` modes (eq. 13).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct PredictParams {
-    /// Predictor. Default [`PredictMode::Best`]: it meets or beats the paper's
-    /// Table 3 on all of its curves, and handles both turning directions.
-    pub mode: PredictMode,
-    /// Spline filter sample interval `Delta x_s`, mm (eq. 13; paper: 1).
+pub struct FilterParams {
+    /// Sample interval `Delta x_s`, mm (paper: 1).
     pub dx_mm: f64,
-    /// Spline filter cut-off length `lambda_c`, mm (eq. 13; paper: 40). Must exceed `dx_mm`.
+    /// Cut-off length `lambda_c`, mm (paper: 40). Must exceed `dx_mm`.
     pub cutoff_mm: f64,
-    /// Best mode: how many of the most recent observations it fits (typical 40,
-    /// the paper's observation length; at least 2).
-    pub best_window: usize,
-    /// Best mode: the quadratic term is kept when its chi-square statistic (2 degrees
-    /// of freedom, x and y) exceeds this; else the fit is linear. Typical 9.21 (1 %
-    /// false-alarm rate). 0 always keeps it, infinity never does.
-    pub best_quadratic_threshold: f64,
 }
 
-impl Default for PredictParams {
+impl Default for FilterParams {
     fn default() -> Self {
         Self {
-            mode: PredictMode::Best,
             dx_mm: 1.0,
             cutoff_mm: 40.0,
-            best_window: 40,
-            best_quadratic_threshold: 9.21,
         }
     }
+}
+
+/// Prediction parameters: the mode, and each mode's own.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PredictParams {
+    /// Predictor. Default [`PredictMode::Multi`].
+    pub mode: PredictMode,
+    /// `paper` and `signed` modes: the spline filter. Checked whatever the mode.
+    pub filter: FilterParams,
+    /// `poly` mode.
+    pub poly: poly::PolyParams,
+    /// `multi` mode.
+    pub multi: multi::MultiParams,
 }
 
 /// Why a prediction failed.
@@ -143,11 +237,33 @@ pub enum PredictError {
         /// Its y, mm.
         y: f64,
     },
-    /// The best-mode window is too short.
-    #[error("best-mode window must be at least 2 points, got {window}")]
+    /// A fitting window is too short.
+    #[error("the {mode} mode's window must be at least 2 points, got {window}")]
     BadWindow {
+        /// The mode.
+        mode: PredictMode,
         /// The window given.
         window: usize,
+    },
+    /// A mode's parameter outside its domain.
+    #[error("{mode} mode: parameter {name} = {value} is not valid: {why}")]
+    BadParameter {
+        /// The mode.
+        mode: PredictMode,
+        /// The parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must be.
+        why: &'static str,
+    },
+    /// `radius` given with a length other than the prediction's.
+    #[error("radius buffer holds {radius} values for {points} predicted points")]
+    RadiusLength {
+        /// Predicted points asked for.
+        points: usize,
+        /// Radius buffer length.
+        radius: usize,
     },
     /// The extrapolation overflowed (huge inputs or a diverging step ratio).
     #[error("predicted point {index} is not finite (the extrapolation overflowed)")]
@@ -165,36 +281,23 @@ pub enum PredictError {
 pub struct Predictor {
     params: PredictParams,
     max_points: usize,
-    filter: SplineFilter,
-    /// Observed x, y; then filtered x, y; angles and step ratios (paper modes).
     x: Vec<f64>,
     y: Vec<f64>,
-    wx: Vec<f64>,
-    wy: Vec<f64>,
-    theta: Vec<f64>,
-    ratio: Vec<f64>,
+    engine: Engine,
 }
 
 impl Predictor {
     /// A predictor for up to `max_points` observations per call.
     pub fn new(params: PredictParams, max_points: usize) -> Result<Self, PredictError> {
-        if params.best_window < 2 {
-            return Err(PredictError::BadWindow {
-                window: params.best_window,
-            });
-        }
-        let filter = SplineFilter::new(params.dx_mm, params.cutoff_mm, max_points)?;
-        let buf = || vec![0.0; max_points];
+        // The filter parameters are checked whatever the mode: a bad value is a
+        // mistake even where it is not used.
+        SplineFilter::new(params.filter.dx_mm, params.filter.cutoff_mm, 0)?;
         Ok(Self {
+            engine: Engine::new(&params, max_points)?,
             params,
             max_points,
-            filter,
-            x: buf(),
-            y: buf(),
-            wx: buf(),
-            wy: buf(),
-            theta: buf(),
-            ratio: buf(),
+            x: vec![0.0; max_points],
+            y: vec![0.0; max_points],
         })
     }
 
@@ -205,80 +308,35 @@ impl Predictor {
 
     /// Fewest observations `mode` accepts.
     pub fn min_points(mode: PredictMode) -> usize {
-        match mode {
-            PredictMode::Paper | PredictMode::Signed => paper::MIN_POINTS,
-            PredictMode::Best => best::MIN_POINTS,
-        }
+        mode.min_points()
     }
 
     /// Predicts `out.len()` future points (one per sample after the last
     /// observation) from `observed`, oldest first.
     pub fn predict(&mut self, observed: &[Point], out: &mut [Point]) -> Result<(), PredictError> {
-        let mode = self.params.mode;
-        self.load(observed, Self::min_points(mode), mode)?;
-        let n = observed.len();
-        match mode {
-            PredictMode::Paper | PredictMode::Signed => {
-                self.filter_loaded(n)?;
-                let turning = if mode == PredictMode::Paper {
-                    paper::Turning::Unsigned
-                } else {
-                    paper::Turning::Signed
-                };
-                paper::extrapolate(
-                    &self.wx[..n],
-                    &self.wy[..n],
-                    turning,
-                    &mut self.theta,
-                    &mut self.ratio,
-                    out,
-                );
-            }
-            PredictMode::Best => {
-                let from = n.saturating_sub(self.params.best_window);
-                best::extrapolate(
-                    &self.x[from..n],
-                    &self.y[from..n],
-                    self.params.best_quadratic_threshold,
-                    out,
-                );
-            }
-        }
-        match out
-            .iter()
-            .position(|p| !(p.x.is_finite() && p.y.is_finite()))
-        {
-            Some(index) => Err(PredictError::NonFiniteResult { index }),
-            None => Ok(()),
-        }
+        self.predict_with_radius(observed, out, &mut [])
     }
 
-    /// The spline-filtered observations (eq. 12) into `out` (same length as
-    /// `observed`), for plots and diagnostics.
-    pub fn filtered(&mut self, observed: &[Point], out: &mut [Point]) -> Result<(), PredictError> {
-        let n = observed.len();
-        if out.len() != n {
-            return Err(FilterError::LengthMismatch {
-                input: n,
-                output: out.len(),
-            }
-            .into());
-        }
-        self.load(observed, 0, self.params.mode)?;
-        self.filter_loaded(n)?;
-        for (k, p) in out.iter_mut().enumerate() {
-            *p = Point::new(self.wx[k], self.wy[k]);
-        }
-        Ok(())
-    }
-
-    fn load(
+    /// [`Predictor::predict`], and each point's 1-sigma radius (mm) into `radius`
+    /// (the same length as `out`, or empty): the per-axis standard deviation of
+    /// an isotropic Gaussian model of the prediction error, so the true point
+    /// lies inside it with probability `1 - e^{-1/2} = 39.3 %`. NaN where the
+    /// mode has no error model (`paper`, `signed`).
+    pub fn predict_with_radius(
         &mut self,
         observed: &[Point],
-        need: usize,
-        mode: PredictMode,
+        out: &mut [Point],
+        radius: &mut [f64],
     ) -> Result<(), PredictError> {
+        if !(radius.is_empty() || radius.len() == out.len()) {
+            return Err(PredictError::RadiusLength {
+                points: out.len(),
+                radius: radius.len(),
+            });
+        }
+        let mode = self.params.mode;
         let n = observed.len();
+        let need = mode.min_points();
         if n < need {
             return Err(PredictError::TooFewPoints { mode, need, got: n });
         }
@@ -299,13 +357,15 @@ impl Predictor {
             self.x[k] = p.x;
             self.y[k] = p.y;
         }
-        Ok(())
-    }
-
-    fn filter_loaded(&mut self, n: usize) -> Result<(), PredictError> {
-        self.filter.apply(&self.x[..n], &mut self.wx[..n])?;
-        self.filter.apply(&self.y[..n], &mut self.wy[..n])?;
-        Ok(())
+        self.engine
+            .predict(&self.x[..n], &self.y[..n], out, radius)?;
+        match out
+            .iter()
+            .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+        {
+            Some(index) => Err(PredictError::NonFiniteResult { index }),
+            None => Ok(()),
+        }
     }
 }
 

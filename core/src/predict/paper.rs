@@ -40,6 +40,8 @@
 //! and its ratio as 1.
 
 use super::fit::fit;
+use super::{FilterParams, Method, PredictError, PredictParams};
+use crate::filter::{FilterError, SplineFilter};
 use crate::types::Point;
 
 /// Fewest observations: two steps give one angle.
@@ -107,4 +109,90 @@ pub fn extrapolate(
         p += a; // eq. 20
         *o = p;
     }
+}
+
+/// The literal method (`paper` mode).
+pub type Literal = Paper<false>;
+/// The signed-angle method (`signed` mode).
+pub type Signed = Paper<true>;
+
+/// Eqs. 12-20 as a [`Method`]: the spline filter (parameters
+/// [`PredictParams::filter`]) and [`extrapolate`], turning angles signed when
+/// `SIGNED`. No error model: the radius is NaN.
+#[derive(Debug, Clone)]
+pub struct Paper<const SIGNED: bool> {
+    filter: SplineFilter,
+    wx: Vec<f64>,
+    wy: Vec<f64>,
+    theta: Vec<f64>,
+    ratio: Vec<f64>,
+}
+
+impl<const SIGNED: bool> Method for Paper<SIGNED> {
+    const MIN_POINTS: usize = MIN_POINTS;
+
+    fn new(params: &PredictParams, max_points: usize) -> Result<Self, PredictError> {
+        let f = &params.filter;
+        let buf = || vec![0.0; max_points];
+        Ok(Self {
+            filter: SplineFilter::new(f.dx_mm, f.cutoff_mm, max_points)?,
+            wx: buf(),
+            wy: buf(),
+            theta: buf(),
+            ratio: buf(),
+        })
+    }
+
+    fn predict(
+        &mut self,
+        xs: &[f64],
+        ys: &[f64],
+        out: &mut [Point],
+        radius: &mut [f64],
+    ) -> Result<(), PredictError> {
+        let n = xs.len();
+        self.filter.apply(xs, &mut self.wx[..n])?;
+        self.filter.apply(ys, &mut self.wy[..n])?;
+        let turning = if SIGNED {
+            Turning::Signed
+        } else {
+            Turning::Unsigned
+        };
+        extrapolate(
+            &self.wx[..n],
+            &self.wy[..n],
+            turning,
+            &mut self.theta,
+            &mut self.ratio,
+            out,
+        );
+        radius.iter_mut().for_each(|r| *r = f64::NAN);
+        Ok(())
+    }
+}
+
+/// The spline-filtered observations (eq. 12) into `out` (as long as
+/// `observed`), for plots. Allocates its filter.
+pub fn filtered(
+    params: &FilterParams,
+    observed: &[Point],
+    out: &mut [Point],
+) -> Result<(), PredictError> {
+    let n = observed.len();
+    if out.len() != n {
+        return Err(FilterError::LengthMismatch {
+            input: n,
+            output: out.len(),
+        }
+        .into());
+    }
+    let mut filter = SplineFilter::new(params.dx_mm, params.cutoff_mm, n)?;
+    let (xs, ys): (Vec<f64>, Vec<f64>) = observed.iter().map(|p| (p.x, p.y)).unzip();
+    let (mut wx, mut wy) = (vec![0.0; n], vec![0.0; n]);
+    filter.apply(&xs, &mut wx)?;
+    filter.apply(&ys, &mut wy)?;
+    for (k, p) in out.iter_mut().enumerate() {
+        *p = Point::new(wx[k], wy[k]);
+    }
+    Ok(())
 }

@@ -8,10 +8,10 @@ use crate::types::{MAX_OBSTACLES, Obstacle, Point, Pose};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// A path in the plane as a function of time.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Motion {
     /// Stands still at `at_mm`.
@@ -253,7 +253,7 @@ fn waypoint_position(points: &[[f64; 2]], speed: f64, looped: bool, t: f64) -> P
 }
 
 /// The object's attitude `Psi_obj(t)`, rad.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Attitude {
     /// Constant attitude.
@@ -319,7 +319,7 @@ impl Attitude {
 }
 
 /// A moving obstacle: a disc of `radius_mm` following `motion`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObstacleModel {
     /// Label for figures and logs (B, C, D, ...).
@@ -332,7 +332,7 @@ pub struct ObstacleModel {
 }
 
 /// The object to catch.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectModel {
     /// How its position moves.

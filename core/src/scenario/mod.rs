@@ -6,14 +6,18 @@
 use crate::arm::{ArmModel, JointLimits, joints_from};
 use crate::avoid::EeAvoidance;
 use crate::control::{CommonParams, ControlLaw, VirtualParams};
+use crate::geometry::segment_point_distance;
 use crate::pipeline::PipelineParams;
 use crate::predict::PredictMode;
 use crate::scene::{ObjectModel, ObstacleModel, Scene};
 use crate::sim::SimConfig;
 use crate::types::MAX_OBSTACLES;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 pub mod builtin;
+pub mod overrides;
+
+pub use overrides::{Override, OverrideError};
 
 /// Why a scenario was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -29,7 +33,63 @@ pub enum ScenarioError {
         /// What is wrong.
         reason: String,
     },
+    /// A `--set` override could not be applied to the file.
+    #[error("{0}")]
+    Override(#[from] OverrideError),
+    /// A `--set` override gave a value of the wrong type, or an unknown key.
+    #[error("--set {key}: {reason}")]
+    OverrideRefused {
+        /// The override's dotted key.
+        key: String,
+        /// What the file's rules say about it.
+        reason: String,
+    },
+    /// An obstacle overlaps a link of the arm at t = 0: no controller can start there.
+    #[error(
+        "obstacle {index} ({name:?}) overlaps link {link} of the arm by {overlap_mm:.1} mm at t = 0"
+    )]
+    ObstacleOverlapsArm {
+        /// Index in `[[obstacles]]`.
+        index: usize,
+        /// Its name.
+        name: String,
+        /// The link, 1-based.
+        link: usize,
+        /// How far the link is inside it, mm.
+        overlap_mm: f64,
+    },
+    /// The object starts inside an obstacle.
+    #[error("the object starts inside obstacle {index} ({name:?}), {depth_mm:.1} mm deep")]
+    ObjectInsideObstacle {
+        /// Index in `[[obstacles]]`.
+        index: usize,
+        /// Its name.
+        name: String,
+        /// How far inside the obstacle's surface the object is, mm.
+        depth_mm: f64,
+    },
 }
+
+/// Something worth saying about a scenario that is still run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScenarioWarning {
+    /// The object never comes within the arm's reach during the scene.
+    #[error(
+        "the object never comes within the arm's reach ({reach_mm:.1} mm) during the scene: \
+         it is {closest_mm:.1} mm from the base at its closest (t = {at_s:.2} s)"
+    )]
+    ObjectOutOfReach {
+        /// Sum of the link lengths, mm.
+        reach_mm: f64,
+        /// The object's smallest distance from the base, mm.
+        closest_mm: f64,
+        /// When, s.
+        at_s: f64,
+    },
+}
+
+/// Time step of the reach check of [`Scenario::warnings`], s.
+const REACH_CHECK_STEP_S: f64 = 0.01;
 
 fn invalid(key: impl Into<String>, reason: impl Into<String>) -> ScenarioError {
     ScenarioError::Invalid {
@@ -39,7 +99,7 @@ fn invalid(key: impl Into<String>, reason: impl Into<String>) -> ScenarioError {
 }
 
 /// A scenario file.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// Short name (`fig12`).
@@ -71,14 +131,14 @@ pub struct Scenario {
 }
 
 /// `[arm]`
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ArmSection {
     /// True link lengths, mm (3 to 12 links).
     pub lengths_mm: Vec<f64>,
     /// Link lengths the controller's Jacobian is built from, mm (default: the true
     /// ones; Simulation 2 uses Table 2's wrong `l^`).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model_lengths_mm: Option<Vec<f64>>,
     /// Initial joint angles, rad.
     pub initial_rad: Vec<f64>,
@@ -104,7 +164,7 @@ fn default_vmax() -> f64 {
 }
 
 /// `[sensor]`
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensorSection {
     /// Observation rate, Hz.
@@ -129,7 +189,7 @@ impl Default for SensorSection {
 }
 
 /// `[controller]`
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerSection {
     /// `"virtual"` (eqs. 7-10) or `"common"` (eq. 5).
@@ -137,6 +197,7 @@ pub struct ControllerSection {
     /// Parameter set of the virtual controller: `"table1"` or `"table5"`.
     pub table: String,
     /// `mu` per iteration: the common method's gain, or the virtual controller's inner gain.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub mu: Option<f64>,
     /// The paper's iteration period, s.
     pub iteration_period_s: f64,
@@ -160,7 +221,7 @@ impl Default for ControllerSection {
 }
 
 /// `[planner]`
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlannerSection {
     /// Observe, predict and plan before tracking.
@@ -195,7 +256,7 @@ impl Default for PlannerSection {
 }
 
 /// `[grasp]`
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GraspSection {
     /// Position tolerance, mm.
@@ -227,6 +288,94 @@ impl Scenario {
         let s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
         s.validate()?;
         Ok(s)
+    }
+
+    /// Parses `text`, applies `overrides` in order (see [`overrides`]), then
+    /// deserialises and validates the result like a file. A type error or an
+    /// unknown key that an override brought in is reported with the override's key.
+    pub fn from_toml_with(text: &str, overrides: &[Override]) -> Result<Self, ScenarioError> {
+        if overrides.is_empty() {
+            return Self::from_toml(text);
+        }
+        let parse = |e: toml::de::Error| ScenarioError::Parse(e.to_string());
+        let mut doc: toml::Table = text.parse().map_err(parse)?;
+        // The file's own errors first, with their line numbers.
+        toml::from_str::<Scenario>(text).map_err(parse)?;
+        for o in overrides {
+            overrides::apply_all(&mut doc, std::slice::from_ref(o))?;
+            if let Err(e) = toml::Value::Table(doc.clone()).try_into::<Scenario>() {
+                return Err(ScenarioError::OverrideRefused {
+                    key: o.key.clone(),
+                    reason: e.message().trim().to_owned(),
+                });
+            }
+        }
+        let s: Scenario = toml::Value::Table(doc).try_into().map_err(parse)?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// The scenario as a TOML file that [`Scenario::from_toml`] reads back equal.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_else(|e| format!("# cannot serialise: {e}\n"))
+    }
+
+    /// What is worth a warning but does not stop the run.
+    pub fn warnings(&self) -> Vec<ScenarioWarning> {
+        let mut out = Vec::new();
+        let reach: f64 = self.arm.lengths_mm.iter().sum();
+        let steps = (self.duration_s / REACH_CHECK_STEP_S).ceil().max(1.0) as usize;
+        let (mut closest, mut at) = (f64::INFINITY, 0.0);
+        for k in 0..=steps {
+            let t = (k as f64 * REACH_CHECK_STEP_S).min(self.duration_s);
+            let d = self.object.motion.position(t).norm();
+            if d < closest {
+                (closest, at) = (d, t);
+            }
+        }
+        if closest > reach {
+            out.push(ScenarioWarning::ObjectOutOfReach {
+                reach_mm: reach,
+                closest_mm: closest,
+                at_s: at,
+            });
+        }
+        out
+    }
+
+    /// Refuses a start no controller could begin from: an obstacle overlapping a
+    /// link, or the object inside an obstacle, at t = 0.
+    fn validate_start(&self) -> Result<(), ScenarioError> {
+        let arm = ArmModel::new(&self.arm.lengths_mm)
+            .map_err(|e| invalid("arm.lengths_mm", e.to_string()))?;
+        let q = joints_from(&self.arm.initial_rad)
+            .map_err(|e| invalid("arm.initial_rad", e.to_string()))?;
+        let frames = arm.frames(&q);
+        let object = self.object.motion.position(0.0);
+        for (index, o) in self.obstacles.iter().enumerate() {
+            let c = o.motion.position(0.0);
+            for link in 1..=frames.links() {
+                let (a, b) = frames.link(link);
+                let clearance = segment_point_distance(a, b, c) - o.radius_mm;
+                if clearance <= 0.0 {
+                    return Err(ScenarioError::ObstacleOverlapsArm {
+                        index,
+                        name: o.name.clone(),
+                        link,
+                        overlap_mm: -clearance,
+                    });
+                }
+            }
+            let depth = o.radius_mm - (object - c).norm();
+            if depth > 0.0 {
+                return Err(ScenarioError::ObjectInsideObstacle {
+                    index,
+                    name: o.name.clone(),
+                    depth_mm: depth,
+                });
+            }
+        }
+        Ok(())
     }
 
     /// Checks every value's range.
@@ -357,7 +506,7 @@ impl Scenario {
         check("planner.via_release_mm", p.via_release_mm, 0.0, 10_000.0)?;
         check("grasp.position_mm", self.grasp.position_mm, 1e-3, 100.0)?;
         check("grasp.attitude_rad", self.grasp.attitude_rad, 1e-5, 1.0)?;
-        Ok(())
+        self.validate_start()
     }
 
     fn ee_avoidance(&self) -> Result<EeAvoidance, ScenarioError> {
@@ -461,3 +610,6 @@ impl Scenario {
         })
     }
 }
+
+#[cfg(test)]
+mod tests;

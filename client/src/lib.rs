@@ -7,5 +7,6 @@ pub mod predict_cmd;
 pub mod reproduce;
 pub mod run;
 pub mod scenarios;
+pub mod score;
 pub mod status;
 pub mod stop;

@@ -2,6 +2,7 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
+use pursuit_client::score::{simulate, suite};
 use pursuit_client::{bench, check_plant, predict_cmd, reproduce, run, status, stop};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -37,6 +38,10 @@ enum Command {
     ///
     /// The binaries are taken from the directory of this executable (or $PURSUIT_BIN_DIR).
     Run(run::RunArgs),
+    /// Run one scene through the offline closed loop at full speed; print its summary, write a run directory.
+    Simulate(simulate::SimulateArgs),
+    /// Score the algorithm on N seeded random scenes, in parallel; print a scoreboard.
+    Suite(suite::SuiteArgs),
     /// Show the running daemon's phase, connections, path, counters and latencies.
     Status(status::StatusArgs),
     /// Ask the running daemon to stop, and wait until it has.
@@ -85,6 +90,8 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Run(args) => run::execute(&args),
+        Command::Simulate(args) => simulate::execute(&args),
+        Command::Suite(args) => suite::execute(&args),
         Command::Status(args) => status::execute(&args),
         Command::Stop(args) => {
             println!("{}", stop::execute(&args)?);

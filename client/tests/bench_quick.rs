@@ -91,6 +91,14 @@ fn quick_bench_reports_every_key() {
     for k in ["daemon_rss_mib", "daemon_rss_last_mib", "samples"] {
         keys.push(format!("memory.{k}"));
     }
+    for k in ["scenes", "jobs", "elapsed_s", "scenes_per_s"] {
+        keys.push(format!("suite.{k}"));
+    }
+    assert_eq!(
+        count(&v, "suite.scenes"),
+        20.0,
+        "the quick suite runs 20 scenes"
+    );
     for k in &keys {
         figure(&v, k);
     }

@@ -35,6 +35,7 @@ pub mod planner;
 pub mod predict;
 pub mod scenario;
 pub mod scene;
+pub mod scenegen;
 pub mod sim;
 pub mod tracker;
 pub mod types;

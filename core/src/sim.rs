@@ -69,6 +69,12 @@ pub struct Sample {
     pub ee_obstacle_mm: f64,
     /// The controller's phase.
     pub phase: Phase,
+    /// Path number of the plan in force (1 = C1), 0 before a plan.
+    pub path: usize,
+    /// Collisions begun so far.
+    pub collisions: usize,
+    /// Grasped at or before this instant.
+    pub grasped: bool,
 }
 
 /// What a run showed.
@@ -93,6 +99,9 @@ pub struct SimResult {
     pub min_ee_obstacle_mm: f64,
     /// Ticks at which a link touched an obstacle (clearance <= 0).
     pub collision_ticks: usize,
+    /// Collisions begun: each obstacle's contact with the arm counts once until it
+    /// ends (as `sim-plant`'s evaluation counts them).
+    pub collisions: usize,
     /// Predicted paths at planning time (object first, then obstacles).
     pub predicted_paths: Vec<Vec<Point>>,
     /// Final position error, mm.
@@ -101,6 +110,24 @@ pub struct SimResult {
     pub final_attitude_error_rad: f64,
     /// Ticks run.
     pub ticks: usize,
+    /// The first contact of a link with an obstacle, if any.
+    pub first_contact: Option<Contact>,
+}
+
+/// A link touching an obstacle (clearance <= 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    /// When it began, s.
+    pub t_s: f64,
+    /// The link, 1-based.
+    pub link: usize,
+    /// The obstacle's index in the scene.
+    pub obstacle: usize,
+    /// The deepest the link went into that obstacle before they parted (or the run
+    /// ended), mm.
+    pub depth_mm: f64,
+    /// When they parted again, s (`None`: still touching at the end).
+    pub until_s: Option<f64>,
 }
 
 impl SimResult {
@@ -112,14 +139,29 @@ impl SimResult {
 
 /// Smallest distance from any link of the arm at `frames` to any obstacle surface, mm.
 pub fn clearance(frames: &Frames, obstacles: &[Obstacle]) -> f64 {
-    let mut best = f64::INFINITY;
+    nearest_pair(frames, obstacles).0
+}
+
+/// The smallest link-to-obstacle-surface distance (mm), with its link (1-based) and
+/// obstacle index; `(inf, 0, 0)` without obstacles.
+pub fn nearest_pair(frames: &Frames, obstacles: &[Obstacle]) -> (f64, usize, usize) {
+    let mut best = (f64::INFINITY, 0, 0);
     for k in 1..=frames.links() {
         let (a, b) = frames.link(k);
-        for o in obstacles {
-            best = best.min(segment_point_distance(a, b, o.centre) - o.radius);
+        for (j, o) in obstacles.iter().enumerate() {
+            let d = segment_point_distance(a, b, o.centre) - o.radius;
+            if d < best.0 {
+                best = (d, k, j);
+            }
         }
     }
     best
+}
+
+/// The distance from link `link` to obstacle `o`'s surface, mm.
+fn link_clearance(frames: &Frames, link: usize, o: &Obstacle) -> f64 {
+    let (a, b) = frames.link(link);
+    segment_point_distance(a, b, o.centre) - o.radius
 }
 
 /// Why a simulation could not run.
@@ -168,12 +210,15 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
         min_clearance_mm: f64::INFINITY,
         min_ee_obstacle_mm: f64::INFINITY,
         collision_ticks: 0,
+        collisions: 0,
         predicted_paths: Vec::new(),
         final_position_error_mm: f64::NAN,
         final_attitude_error_rad: f64::NAN,
         ticks: 0,
+        first_contact: None,
     };
     let mut last_above_1mm: Option<f64> = Some(0.0);
+    let mut in_contact = [false; MAX_OBSTACLES];
     for tick in 0..=ticks {
         let t = tick as f64 * cfg.dt;
         // Observations arrive at their own rate, with noise.
@@ -218,7 +263,36 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
         let n = cfg.scene.obstacles_at(t, &mut truth);
         let pos_err = (obj.xy() - ee.xy()).norm();
         let att_err = wrap_angle(obj.z - ee.z).abs();
-        let cl = clearance(&frames, &truth[..n]);
+        let (cl, link, obstacle) = nearest_pair(&frames, &truth[..n]);
+        if cl <= 0.0 || in_contact[..n].iter().any(|c| *c) {
+            for (j, o) in truth[..n].iter().enumerate() {
+                let touching = (1..=frames.links()).any(|k| link_clearance(&frames, k, o) <= 0.0);
+                if touching && !in_contact[j] {
+                    res.collisions += 1;
+                }
+                in_contact[j] = touching;
+            }
+        }
+        match &mut res.first_contact {
+            None if cl <= 0.0 => {
+                res.first_contact = Some(Contact {
+                    t_s: t,
+                    link,
+                    obstacle,
+                    depth_mm: -cl,
+                    until_s: None,
+                });
+            }
+            Some(c) if c.until_s.is_none() => {
+                let d = link_clearance(&frames, c.link, &truth[c.obstacle]);
+                if d > 0.0 {
+                    c.until_s = Some(t);
+                } else {
+                    c.depth_mm = c.depth_mm.max(-d);
+                }
+            }
+            _ => {}
+        }
         let ee_ob = truth[..n]
             .iter()
             .map(|o| (o.centre - ee.xy()).norm())
@@ -250,6 +324,9 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
             clearance_mm: cl,
             ee_obstacle_mm: ee_ob,
             phase: out.phase,
+            path: guidance.plan().map_or(0, |p| p.choice.path_number()),
+            collisions: res.collisions,
+            grasped: res.grasped,
         };
         let last = tick == ticks || (cfg.stop_at_grasp && grasped_now);
         if tick % record_every == 0 || last {

@@ -10,6 +10,7 @@
 //! | `planner` | `ScenePlanner` observe + plan, 5/17/65 bodies, 40/200 points | (absolute) | [`planner`] |
 //! | `rate` | the real `pursuitd` + `sim-plant` at 1, 2, 5, 10 kHz: missed deadlines | (absolute; `max_hz` within 0.1 %) | [`rate`] |
 //! | `memory` | the daemon's resident set during the 1 kHz `rate` run | (absolute) | [`memory`] |
+//! | `suite` | `pursuit suite` over 20 (quick) or 100 scenes: scenes per second | (absolute; 100 scenes in < 60 s) | [`suite`] |
 //!
 //! ## JSON (`--json`): one object
 //! ```text
@@ -26,6 +27,7 @@
 //!   "rate":    { "hz_1000": {"ticks", "missed", "missed_pct"}, "hz_2000", "hz_5000", "hz_10000",
 //!                "max_hz" },
 //!   "memory":  { "daemon_rss_mib": max of the samples, "daemon_rss_last_mib", "samples": count },
+//!   "suite":   { "scenes", "jobs", "elapsed_s", "scenes_per_s" },
 //!   "meta":    { "quick", "pid", "tick": {"ticks", "vs_naive_basis"}, "wake": {"rate_hz", "seconds_each",
 //!                "samples": {"ours", "floor"}, "missed": {"ours", "floor"}, "rt"},
 //!                "ipc": {"rate_hz", "seconds_each", "samples": {transport: n}, "lost": {transport: n},
@@ -48,6 +50,7 @@ pub mod peer;
 pub mod planner;
 pub mod rate;
 pub mod stats;
+pub mod suite;
 pub mod tick;
 pub mod wake;
 pub mod wire;
@@ -90,6 +93,8 @@ pub struct Plan {
     pub planner_updates: usize,
     /// Rate: time of each rate's daemon run.
     pub rate_each: Duration,
+    /// Suite: scenes run.
+    pub suite_scenes: u64,
 }
 
 impl Plan {
@@ -102,6 +107,7 @@ impl Plan {
             ipc_each: Duration::from_secs(2),
             planner_updates: 40,
             rate_each: Duration::from_secs(2),
+            suite_scenes: 20,
         }
     }
 
@@ -114,6 +120,7 @@ impl Plan {
             ipc_each: Duration::from_secs(10),
             planner_updates: 400,
             rate_each: Duration::from_secs(5),
+            suite_scenes: 100,
         }
     }
 }
@@ -133,6 +140,8 @@ pub struct BenchReport {
     pub planner: Vec<planner::PlannerCase>,
     /// The daemon at each rate, and its resident set.
     pub rate: rate::RateResult,
+    /// The suite's speed.
+    pub suite: suite::SuiteSpeed,
     /// Figures written.
     pub figures: Vec<PathBuf>,
 }
@@ -144,6 +153,7 @@ pub fn run(plan: Plan, exe: &Path, out: Option<&Path>) -> Result<BenchReport> {
     let wake = wake::run(plan.wake_each).context("wake section")?;
     let ipc = ipc::run(plan.ipc_each, exe).context("ipc section")?;
     let rate = rate::run(plan.rate_each, out).context("rate section")?;
+    let suite = suite::run(plan.suite_scenes).context("suite section")?;
     let mut report = BenchReport {
         plan,
         tick,
@@ -151,6 +161,7 @@ pub fn run(plan: Plan, exe: &Path, out: Option<&Path>) -> Result<BenchReport> {
         ipc,
         planner,
         rate,
+        suite,
         figures: Vec::new(),
     };
     if let Some(dir) = out {
@@ -294,6 +305,12 @@ impl BenchReport {
             "ipc": ipc,
             "planner": planner,
             "rate": rate,
+            "suite": {
+                "scenes": self.suite.scenes,
+                "jobs": self.suite.jobs,
+                "elapsed_s": self.suite.elapsed_s,
+                "scenes_per_s": self.suite.scenes_per_s(),
+            },
             "memory": {
                 "daemon_rss_mib": mem.max_mib(),
                 "daemon_rss_last_mib": mem.last_mib(),
@@ -430,6 +447,14 @@ impl BenchReport {
             mem.max_mib(),
             mem.last_mib(),
             mem.samples_mib.len()
+        );
+        let _ = writeln!(
+            s,
+            "\nsuite: {} scenes in {:.1} s on {} jobs: {:.1} scenes/s",
+            self.suite.scenes,
+            self.suite.elapsed_s,
+            self.suite.jobs,
+            self.suite.scenes_per_s()
         );
         for f in &self.figures {
             let _ = writeln!(s, "figure: {}", f.display());

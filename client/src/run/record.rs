@@ -156,8 +156,24 @@ impl Recorder {
             s.grasped = e.flags & EVAL_GRASPED != 0;
             circles = Some(obstacles_of(g));
         }
-        if force || t_s >= self.next_snapshot_s {
-            self.next_snapshot_s = t_s + SNAPSHOT_PERIOD_S;
+        self.push(s, arm_line, circles, force);
+        true
+    }
+
+    /// Appends a sample made elsewhere (the offline simulator's), taking a snapshot
+    /// of `arm_line` and `circles` once a snapshot period has passed (or `force`).
+    pub fn push(
+        &mut self,
+        s: Sample,
+        arm_line: Option<Vec<(f64, f64)>>,
+        circles: Option<Circles>,
+        force: bool,
+    ) {
+        if self.samples.len() >= MAX_SAMPLES {
+            return;
+        }
+        if force || s.t_s >= self.next_snapshot_s {
+            self.next_snapshot_s = s.t_s + SNAPSHOT_PERIOD_S;
             if let Some(a) = arm_line {
                 self.arm_snapshots.push(a);
             }
@@ -166,7 +182,6 @@ impl Recorder {
             }
         }
         self.samples.push(s);
-        true
     }
 
     /// The CSV text: a header, then one row per sample.

@@ -1,0 +1,266 @@
+//! `pursuit simulate` and `pursuit suite`: the offline yardstick. Same seed, same
+//! bytes; `simulate` takes the path `reproduce synthetic` takes; `--set` and refused
+//! scenes name what is wrong; every suite row reruns alone.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use pursuit_client::reproduce::synthetic;
+use pursuit_client::score::{scene, suite};
+use serde_json::Value;
+
+fn pursuit(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_pursuit"))
+        .args(args)
+        .output()
+        .expect("run pursuit")
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("pursuit-score-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+fn ok(o: &Output) -> String {
+    assert!(
+        o.status.success(),
+        "exit {:?}\nstderr: {}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn refused(o: &Output) -> String {
+    assert!(
+        !o.status.success(),
+        "accepted: {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn read(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn simulate_fig12_is_reproduce_synthetic_and_the_same_bytes_twice() {
+    let rows = synthetic::rows().expect("reproduce synthetic");
+    let with = rows
+        .iter()
+        .find(|r| r.prediction)
+        .expect("the prediction row");
+    let run = scene::run(&pursuit_client::scenarios::load("fig12").expect("fig12")).expect("runs");
+    assert_eq!(run.result.t_grasp_s, with.result.t_grasp_s);
+    assert_eq!(run.result.path_number(), with.result.path_number());
+    assert_eq!(run.result.samples, with.result.samples);
+
+    let d = temp_dir("twice");
+    let (a, b) = (d.join("a"), d.join("b"));
+    for dir in [&a, &b] {
+        let out = ok(&pursuit(&[
+            "simulate",
+            "--scenario",
+            "fig12",
+            "--json",
+            "--out",
+            dir.to_str().expect("utf-8"),
+        ]));
+        let v: Value = serde_json::from_str(&out).expect("one JSON object");
+        assert_eq!(v["scenario"], "fig12");
+        assert_eq!(v["grasped"], true);
+        assert_eq!(
+            v["path"],
+            format!("C{}", with.result.path_number().expect("a plan"))
+        );
+        let t = v["t_grasp_s"].as_f64().expect("a grasp time");
+        assert!(
+            (t - with.result.t_grasp_s.expect("grasped")).abs() < 1e-3,
+            "{t}"
+        );
+        for key in [
+            "min_clearance_mm",
+            "collisions",
+            "final_position_error_mm",
+            "final_orientation_error_rad",
+            "first_contact",
+        ] {
+            assert!(v.get(key).is_some(), "missing {key}");
+        }
+        let files: Vec<&str> = v["files"]
+            .as_array()
+            .expect("files")
+            .iter()
+            .filter_map(Value::as_str)
+            .collect();
+        for f in [
+            "summary.json",
+            "trajectory.csv",
+            "path.svg",
+            "errors.svg",
+            "scenario.toml",
+        ] {
+            assert!(files.contains(&f), "{f} not in {files:?}");
+        }
+    }
+    for f in ["summary.json", "trajectory.csv", "path.svg", "errors.svg"] {
+        assert_eq!(
+            read(&a.join(f)),
+            read(&b.join(f)),
+            "{f} differs between two runs"
+        );
+    }
+    // 100 Hz samples of a 12 s scene.
+    let csv = String::from_utf8(read(&a.join("trajectory.csv"))).expect("utf-8");
+    assert_eq!(csv.lines().count(), 1 + 1201, "header and 1201 rows");
+    std::fs::remove_dir_all(&d).expect("cleanup");
+}
+
+#[test]
+fn set_errors_name_the_key_and_the_process_exits_non_zero() {
+    let e = refused(&pursuit(&["simulate", "--set", "planner.predction=false"]));
+    assert!(e.contains("planner.predction"), "{e}");
+    let e = refused(&pursuit(&["simulate", "--set", "sensor.noise_mm=lots"]));
+    assert!(e.contains("sensor.noise_mm"), "{e}");
+    let e = refused(&pursuit(&[
+        "suite",
+        "--count",
+        "2",
+        "--set",
+        "controller.ee_avoidance=sideways",
+    ]));
+    assert!(
+        e.contains("controller.ee_avoidance") && e.contains("sideways"),
+        "{e}"
+    );
+    let e = refused(&pursuit(&["suite", "--count", "2", "--set", "nothing"]));
+    assert!(e.contains("KEY=VALUE"), "{e}");
+    for bad in [["--count", "0"], ["--jobs", "0"]] {
+        let e = refused(&pursuit(&["suite", bad[0], bad[1]]));
+        assert!(e.contains(bad[0]), "{e}");
+    }
+    // An accepted override changes the run.
+    let out = ok(&pursuit(&[
+        "simulate",
+        "--set",
+        "planner.prediction=false",
+        "--json",
+        "--out",
+        temp_dir("set").to_str().expect("utf-8"),
+    ]));
+    let v: Value = serde_json::from_str(&out).expect("json");
+    assert_eq!(v["path"], "C1");
+}
+
+#[test]
+fn a_scene_with_an_obstacle_on_the_arm_is_refused_naming_it() {
+    let d = temp_dir("refused");
+    let f = d.join("overlap.toml");
+    std::fs::write(
+        &f,
+        "name = \"overlap\"\nduration_s = 5.0\n[arm]\nlengths_mm = [150.0, 150.0, 150.0]\n\
+         initial_rad = [0.0, 0.0, 0.0]\n[object]\n\
+         motion = { kind = \"static\", at_mm = [200.0, 200.0] }\n\
+         attitude = { kind = \"constant\", psi_rad = 0.5 }\n\
+         [[obstacles]]\nname = \"Wall\"\nradius_mm = 20.0\n\
+         motion = { kind = \"static\", at_mm = [225.0, 5.0] }\n",
+    )
+    .expect("write");
+    let e = refused(&pursuit(&[
+        "simulate",
+        "--scenario",
+        f.to_str().expect("utf-8"),
+    ]));
+    assert!(
+        e.contains("\"Wall\"") && e.contains("link 2") && e.contains("15.0 mm"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&d).expect("cleanup");
+}
+
+fn strip_timing(mut v: Value) -> Value {
+    for k in ["elapsed_s", "scenes_per_s", "jobs"] {
+        v.as_object_mut().expect("object").remove(k);
+    }
+    v
+}
+
+#[test]
+fn same_seed_same_scoreboard_whatever_the_jobs_and_rows_rerun_alone() {
+    let args = |jobs: usize| suite::SuiteArgs {
+        count: 12,
+        seed: 5,
+        set: vec![],
+        json: true,
+        out: None,
+        jobs: Some(jobs),
+    };
+    let a = suite::run(&args(1)).expect("suite");
+    let b = suite::run(&args(2)).expect("suite");
+    assert_eq!(strip_timing(a.to_json()), strip_timing(b.to_json()));
+    let c = suite::run(&suite::SuiteArgs { seed: 6, ..args(2) }).expect("suite");
+    assert_ne!(strip_timing(a.to_json()), strip_timing(c.to_json()));
+    let j = a.to_json();
+    assert_eq!(j["count"], 12);
+    let rows = j["scenes"].as_array().expect("rows");
+    assert_eq!(rows.len(), 12);
+    for k in [
+        "name",
+        "grasped",
+        "t_grasp_s",
+        "path",
+        "min_clearance_mm",
+        "collisions",
+        "first_contact",
+    ] {
+        let key = if k == "name" { "scenario" } else { k };
+        assert!(rows[0].get(key).is_some(), "row lacks {key}");
+    }
+    let grasped = rows.iter().filter(|r| r["grasped"] == true).count();
+    assert_eq!(j["grasped"], grasped);
+
+    // The CLI writes every scene; one of them, rerun alone, gives its row.
+    let d = temp_dir("suite");
+    let out = ok(&pursuit(&[
+        "suite",
+        "--count",
+        "3",
+        "--seed",
+        "5",
+        "--json",
+        "--out",
+        d.to_str().expect("utf-8"),
+    ]));
+    let v: Value = serde_json::from_str(&out).expect("json");
+    assert!(d.join("overview.svg").is_file() && d.join("suite.json").is_file());
+    let row = &v["scenes"][2];
+    let name = row["scenario"].as_str().expect("name");
+    assert_eq!(
+        row, &rows[2],
+        "a 3-scene suite's row 2 is the 12-scene suite's row 2"
+    );
+    let file = d.join("scenes").join(format!("{name}.toml"));
+    let again: Value = serde_json::from_str(&ok(&pursuit(&[
+        "simulate",
+        "--scenario",
+        file.to_str().expect("utf-8"),
+        "--json",
+        "--out",
+        d.join("rerun").to_str().expect("utf-8"),
+    ])))
+    .expect("json");
+    for k in [
+        "grasped",
+        "t_grasp_s",
+        "path",
+        "min_clearance_mm",
+        "collisions",
+        "first_contact",
+    ] {
+        assert_eq!(again[k], row[k], "{k}");
+    }
+    std::fs::remove_dir_all(&d).expect("cleanup");
+}

@@ -1,0 +1,80 @@
+//! `pursuit run --scenario FILE` agrees with `pursuit simulate` on the same file: on
+//! generated suite scenes, three real processes over iceoryx2 grasp on the same path
+//! and within 0.5 s of the offline closed loop.
+//!
+//! The scenes are the first three of `pursuit suite --seed 1` that the offline loop
+//! grasps at least 3 s before the scene ends (a grasp is what there is to compare;
+//! a later one could fall either side of the scene's end in real time).
+
+mod common;
+
+use pursuit_client::score::{scene, suite};
+use pursuit_core::scenegen::Distribution;
+
+/// Scenes compared.
+const SCENES: usize = 3;
+/// Scene indices looked through for them.
+const LOOK_AT: u64 = 40;
+
+#[test]
+fn run_agrees_with_simulate_on_generated_scenes() {
+    let d = Distribution::default();
+    let dir = common::temp_dir("simulate");
+    let mut compared = 0;
+    for i in 0..LOOK_AT {
+        if compared == SCENES {
+            break;
+        }
+        let (s, _, _) = suite::scene(&d, 1, i, &[]).expect("scene");
+        let offline = scene::summary(&scene::run(&s).expect("simulate"));
+        let Some(t_sim) = offline.t_grasp_s.filter(|t| *t < s.duration_s - 3.0) else {
+            continue;
+        };
+        compared += 1;
+        let file = dir.join(format!("{}.toml", s.name));
+        std::fs::write(&file, s.to_toml()).expect("write scene");
+        let prefix = common::prefix("simulate");
+        let out = dir.join(&s.name);
+        let (status, stdout, stderr) = common::pursuit(&[
+            "run",
+            "--json",
+            "--prefix",
+            &prefix,
+            "--scenario",
+            file.to_str().expect("utf-8"),
+            "--out",
+            out.to_str().expect("utf-8"),
+        ]);
+        assert!(status.success(), "{}: pursuit run failed: {stderr}", s.name);
+        let v: serde_json::Value = serde_json::from_str(&stdout)
+            .unwrap_or_else(|e| panic!("{}: run --json: {e}: {stdout}", s.name));
+        assert_eq!(
+            v["grasped"], true,
+            "{}: not grasped in the run: {v}",
+            s.name
+        );
+        let t = v["t_grasp_s"].as_f64().expect("t_grasp_s");
+        assert!(
+            (t - t_sim).abs() <= 0.5,
+            "{}: grasped at {t} s in the run, {t_sim} s offline",
+            s.name
+        );
+        assert_eq!(
+            v["path"].as_str(),
+            offline.path.as_deref(),
+            "{}: path in the run vs offline",
+            s.name
+        );
+        assert!(
+            common::shm_files(&prefix).is_empty(),
+            "shared memory left: {:?}",
+            common::shm_files(&prefix)
+        );
+        common::remove_shm(&prefix);
+    }
+    assert_eq!(
+        compared, SCENES,
+        "too few grasped scenes in the first {LOOK_AT}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -33,6 +33,7 @@ pub mod geometry;
 pub mod pipeline;
 pub mod planner;
 pub mod predict;
+pub mod qp;
 pub mod scenario;
 pub mod scene;
 pub mod scenegen;

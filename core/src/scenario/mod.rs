@@ -232,8 +232,9 @@ pub struct PlannerSection {
     pub history_points: usize,
     /// Points predicted (the last is the grasp point).
     pub predicted_points: usize,
-    /// Prediction mode: `"paper"`, `"signed"` or `"best"`.
-    pub mode: String,
+    /// Predictor, by name: `"multi"` (default), `"poly"` (formerly `"best"`, still
+    /// accepted), `"paper"` or `"signed"`. An unknown name is refused when parsing.
+    pub mode: PredictMode,
     /// Eq. 22's safety distance delta, mm.
     pub delta_mm: f64,
     /// Leave the via obstacle for the object at this distance from its centre, mm.
@@ -248,7 +249,7 @@ impl Default for PlannerSection {
             observe_s: p.observe_s,
             history_points: p.history_points,
             predicted_points: p.predicted_points,
-            mode: "best".into(),
+            mode: PredictMode::default(),
             delta_mm: 220.0,
             via_release_mm: p.via_release_mm,
         }
@@ -499,9 +500,6 @@ impl Scenario {
                 format!("{} is outside [1, 512]", p.predicted_points),
             ));
         }
-        p.mode
-            .parse::<PredictMode>()
-            .map_err(|e| invalid("planner.mode", e.to_string()))?;
         check("planner.delta_mm", p.delta_mm, 0.0, 10_000.0)?;
         check("planner.via_release_mm", p.via_release_mm, 0.0, 10_000.0)?;
         check("grasp.position_mm", self.grasp.position_mm, 1e-3, 100.0)?;
@@ -561,11 +559,7 @@ impl Scenario {
         p.observe_s = self.planner.observe_s;
         p.history_points = self.planner.history_points;
         p.predicted_points = self.planner.predicted_points;
-        p.predict.mode = self
-            .planner
-            .mode
-            .parse()
-            .map_err(|e: crate::predict::UnknownMode| invalid("planner.mode", e.to_string()))?;
+        p.predict.mode = self.planner.mode;
         p.planner.delta_mm = self.planner.delta_mm;
         p.via_release_mm = self.planner.via_release_mm;
         p.grasp.position_mm = self.grasp.position_mm;

@@ -156,3 +156,32 @@ fn every_builtin_round_trips_through_to_toml() {
         assert_eq!(s, back, "{name}");
     }
 }
+
+#[test]
+fn planner_mode_is_a_named_predictor_and_the_former_best_still_parses() {
+    use crate::predict::PredictMode;
+    let mode_of = |v: &str| set(&[&format!("planner.mode={v}")]).map(|s| s.planner.mode);
+    assert_eq!(mode_of("multi"), Ok(PredictMode::Multi));
+    assert_eq!(mode_of("poly"), Ok(PredictMode::Poly));
+    assert_eq!(mode_of("best"), Ok(PredictMode::Poly));
+    let e = mode_of("kalman").expect_err("unknown mode").to_string();
+    assert!(
+        e.contains("kalman") && e.contains("multi") && e.contains("poly"),
+        "{e}"
+    );
+    let p = set(&["planner.mode=paper"])
+        .expect("valid")
+        .pipeline()
+        .expect("valid");
+    assert_eq!(p.predict.mode, PredictMode::Paper);
+    // A file without the key gets the default predictor.
+    let text: String = fig12()
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("mode ="))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_eq!(
+        Scenario::from_toml(&text).map(|s| s.planner.mode),
+        Ok(PredictMode::Multi)
+    );
+}

@@ -37,14 +37,31 @@ pub(super) struct Evaluation {
     pub perimeter_mm: Option<f64>,
     pub feasibility_mm: Option<f64>,
     pub feasible: bool,
+    pub widening_mm: f64,
+}
+
+/// [`evaluate_uncertain`] with every vertex certain.
+#[cfg(test)]
+pub(super) fn evaluate(
+    poly: &[Point],
+    oa_mm: f64,
+    reach_mm: f64,
+    params: &PlannerParams,
+) -> Evaluation {
+    evaluate_uncertain(poly, &[], oa_mm, reach_mm, params)
 }
 
 /// Evaluates the polygon `poly` (`O, A', ...`, at most [`POLYGON_CAPACITY`]
-/// vertices) limiting one path. `oa_mm` is `|OA'|`, `reach_mm` is `sum l_p`.
+/// vertices) limiting one path. `oa_mm` is `|OA'|`, `reach_mm` is `sum l_p`;
+/// `radii` (as long as `poly`, or empty: all certain) the 1-sigma radius of each
+/// vertex's predicted position, mm.
 ///
-/// Eq. 22: `F_j = L_j - |OA'| - sum l_p + delta`, feasible when `F_j < 0`.
-pub(super) fn evaluate(
+/// Eq. 22: `F_j = L_j - |OA'| - sum l_p + delta + k sigma_F`, feasible when
+/// `F_j < 0`; `k` is [`PlannerParams::uncertainty_sigmas`] and `sigma_F` the
+/// standard deviation of `L_j - |OA'|` from the radii ([`f_sigma`]).
+pub(super) fn evaluate_uncertain(
     poly: &[Point],
+    radii: &[f64],
     oa_mm: f64,
     reach_mm: f64,
     params: &PlannerParams,
@@ -59,6 +76,7 @@ pub(super) fn evaluate(
             perimeter_mm: None,
             feasibility_mm: None,
             feasible: true,
+            widening_mm: 0.0,
         };
     }
     let convexity_mm2 = geometry::convexity(poly); // eq. 21
@@ -71,7 +89,12 @@ pub(super) fn evaluate(
             NonConvexPolicy::NoInfluence => (Influence::NonConvexIgnored, None),
         }
     };
-    let feasibility = perimeter.map(|l| l - oa_mm - reach_mm + params.delta_mm); // eq. 22
+    let widening_mm = if perimeter.is_some() && params.uncertainty_sigmas > 0.0 {
+        params.uncertainty_sigmas * f_sigma(poly, radii, convex)
+    } else {
+        0.0
+    };
+    let feasibility = perimeter.map(|l| l - oa_mm - reach_mm + params.delta_mm + widening_mm); // eq. 22
     Evaluation {
         polygon_len: n,
         convexity_mm2,
@@ -80,7 +103,47 @@ pub(super) fn evaluate(
         perimeter_mm: perimeter,
         feasibility_mm: feasibility,
         feasible: feasibility.is_none_or(|f| f < 0.0),
+        widening_mm,
     }
+}
+
+/// Standard deviation of `L_j - |OA'|` when each vertex `v` of `poly` is off by
+/// an isotropic error of per-axis standard deviation `radii[v]` (independent):
+/// `sqrt(sum_v |grad_v|^2 r_v^2)`. For a convex polygon the gradient is exact:
+/// the unit vectors from both neighbours to the vertex, and for `A'` (vertex 1)
+/// also minus the unit vector from `O` (the `|OA'|` term). For a hull perimeter
+/// the bounds: moving a vertex by `d` changes the hull's perimeter by at most
+/// `2 d`, and `|OA'|` by at most `d`.
+fn f_sigma(poly: &[Point], radii: &[f64], convex: bool) -> f64 {
+    let n = poly.len();
+    if radii.len() != n {
+        return 0.0;
+    }
+    let unit = |a: Point, b: Point| {
+        let d = a - b;
+        let l = d.norm();
+        if l > 0.0 { d / l } else { Point::zeros() }
+    };
+    let mut var = 0.0;
+    for (v, &r) in radii.iter().enumerate() {
+        if r == 0.0 {
+            continue;
+        }
+        let g2 = if convex {
+            let (prev, next) = (poly[(v + n - 1) % n], poly[(v + 1) % n]);
+            let mut g = unit(poly[v], prev) + unit(poly[v], next);
+            if v == 1 {
+                g -= unit(poly[1], poly[0]);
+            }
+            g.norm_squared()
+        } else if v == 1 {
+            9.0
+        } else {
+            4.0
+        };
+        var += g2 * r * r;
+    }
+    var.sqrt()
 }
 
 /// Perimeter of the convex hull of `poly`, mm, computed in stack buffers.
@@ -145,6 +208,53 @@ mod tests {
         let e = evaluate(&poly, 400.0, 900.0, &ignore);
         assert_eq!(e.influence, Influence::NonConvexIgnored);
         assert!(e.feasible && e.feasibility_mm.is_none());
+    }
+
+    #[test]
+    fn uncertain_vertices_widen_the_safety_distance_by_the_spread_of_f() {
+        let p = PlannerParams {
+            uncertainty_sigmas: 1.0,
+            ..PlannerParams::default()
+        };
+        // O, A', B': B' 150 mm out from the middle of OA'.
+        let tri = [pt(0.0, 0.0), pt(400.0, 0.0), pt(200.0, 150.0)];
+        let certain = evaluate_uncertain(&tri, &[0.0; 3], 400.0, 900.0, &p);
+        assert_eq!(certain.widening_mm, 0.0);
+        assert_eq!(certain, evaluate(&tri, 400.0, 900.0, &p));
+        // B' uncertain: F = |A'B'| + |B'O| - ..., gradient = sum of the two unit
+        // vectors into B', |g| = 2 cos(half the angle at B').
+        let e = evaluate_uncertain(&tri, &[0.0, 0.0, 10.0], 400.0, 900.0, &p);
+        let half = (200f64).atan2(150.0);
+        assert!(
+            (e.widening_mm - 10.0 * 2.0 * half.cos()).abs() < 1e-9,
+            "{e:?}"
+        );
+        let f0 = certain.feasibility_mm.expect("limits");
+        assert!((e.feasibility_mm.expect("limits") - f0 - e.widening_mm).abs() < 1e-9);
+        // A' uncertain: only the edge to B' remains (the |OA'| term cancels OA').
+        let e = evaluate_uncertain(&tri, &[0.0, 4.0, 0.0], 400.0, 900.0, &p);
+        assert!((e.widening_mm - 4.0).abs() < 1e-9, "{e:?}");
+        // Twice the sigmas, twice the widening; none at 0.
+        let two = PlannerParams {
+            uncertainty_sigmas: 2.0,
+            ..p
+        };
+        let e2 = evaluate_uncertain(&tri, &[0.0, 4.0, 0.0], 400.0, 900.0, &two);
+        assert!((e2.widening_mm - 8.0).abs() < 1e-9);
+        let off = PlannerParams {
+            uncertainty_sigmas: 0.0,
+            ..p
+        };
+        assert_eq!(
+            evaluate_uncertain(&tri, &[0.0, 4.0, 9.0], 400.0, 900.0, &off),
+            certain
+        );
+        // A path feasible when certain turns infeasible when uncertain enough.
+        let tight = [pt(0.0, 0.0), pt(400.0, 0.0), pt(200.0, 250.0)];
+        let sure = evaluate(&tight, 400.0, 900.0, &p);
+        assert!(sure.feasible, "{sure:?}");
+        let unsure = evaluate_uncertain(&tight, &[0.0, 30.0, 30.0], 400.0, 900.0, &p);
+        assert!(!unsure.feasible, "{unsure:?}");
     }
 
     #[test]

@@ -27,7 +27,9 @@
 //!    them all is the hull's boundary, so its perimeter is the honest `L_j`.
 //!    Fewer than 3 vertices: no influence (feasible).
 //! 5. **Feasibility (eq. 22):** `F_j = L_j - |OA'| - sum l_p + delta`, feasible when
-//!    `F_j < 0`.
+//!    `F_j < 0`. With the predictions' 1-sigma radii ([`Uncertainty`], [`plan_uncertain`])
+//!    `delta` grows by [`PlannerParams::uncertainty_sigmas`] standard deviations of
+//!    `L_j - |OA'|`, so an uncertain prediction plans more cautiously.
 //! 6. **Optimized path (Fig. 6):** the feasible candidate of least length
 //!    (`|O_n B'| + |B' A'|`, or `|O_n A'|` for `C1`); ties go to the lower path
 //!    number. With [`PlannerParams::check_reach`], a grasp point farther from `O`
@@ -88,6 +90,10 @@ pub struct PlannerParams {
     /// Refuse to choose a path when `|OA'| > sum l_p` (the grasp point is out of
     /// the arm's reach whatever the obstacles). Default: true.
     pub check_reach: bool,
+    /// Eq. 22's `delta` grows by this many standard deviations of `L_j - |OA'|`
+    /// computed from the predicted positions' 1-sigma radii ([`Uncertainty`]); 0
+    /// ignores them. Default: 1.
+    pub uncertainty_sigmas: f64,
 }
 
 impl Default for PlannerParams {
@@ -97,6 +103,7 @@ impl Default for PlannerParams {
             non_convex: NonConvexPolicy::ConvexHull,
             convexity_tol_mm2: 1e-3,
             check_reach: true,
+            uncertainty_sigmas: 1.0,
         }
     }
 }
@@ -119,6 +126,18 @@ pub struct PlanInput<'a> {
     /// Predicted obstacle centres `B', C', ...` when the object is grasped, mm: same
     /// order and length as `obstacles_now` (sweep, polygons, path lengths).
     pub obstacles_at_grasp: &'a [Point],
+}
+
+/// How uncertain the predicted positions of a [`PlanInput`] are: the 1-sigma
+/// radius of each (the per-axis standard deviation of an isotropic Gaussian
+/// error, [`crate::predict::Predictor::predict_with_radius`]), mm. The default is
+/// certain.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Uncertainty<'a> {
+    /// Of the grasp point `A'`.
+    pub grasp_mm: f64,
+    /// Of each of `obstacles_at_grasp` (same order and length), or empty.
+    pub obstacles_mm: &'a [f64],
 }
 
 /// Why [`plan`] refused its input.
@@ -144,6 +163,14 @@ pub enum PlanError {
     /// A reach that is not a finite positive length.
     #[error("reach {reach_mm} mm must be finite and > 0")]
     Reach { reach_mm: f64 },
+    /// A radius of [`Uncertainty`] that is negative or not finite, or a list of
+    /// obstacle radii of the wrong length.
+    #[error("uncertainty {field}[{index}] = {value} mm must be finite and >= 0 (one per obstacle)")]
+    Radius {
+        field: &'static str,
+        index: usize,
+        value: f64,
+    },
     /// A parameter outside its domain.
     #[error("parameter {name} = {value} is not valid: {why}")]
     Parameter {
@@ -189,6 +216,8 @@ pub struct Candidate {
     pub feasibility_mm: Option<f64>,
     /// `F_j < 0`, or no influence.
     pub feasible: bool,
+    /// How much the predictions' uncertainty added to `delta` in `F_j`, mm.
+    pub widening_mm: f64,
     /// Path length `|O_n B'| + |B' A'|` (`|O_n A'|` for `C1`), mm.
     pub length_mm: f64,
 }
@@ -205,6 +234,7 @@ impl Candidate {
         perimeter_mm: None,
         feasibility_mm: None,
         feasible: false,
+        widening_mm: 0.0,
         length_mm: 0.0,
     };
 }
@@ -312,8 +342,17 @@ impl Plan {
 
 /// Plans (section 3.1, Fig. 6); see the module documentation for the steps.
 pub fn plan(input: &PlanInput, params: &PlannerParams) -> Result<Plan, PlanError> {
+    plan_uncertain(input, &Uncertainty::default(), params)
+}
+
+/// [`plan`] with the predictions' uncertainty widening eq. 22.
+pub fn plan_uncertain(
+    input: &PlanInput,
+    uncertainty: &Uncertainty,
+    params: &PlannerParams,
+) -> Result<Plan, PlanError> {
     let mut out = Plan::new();
-    plan_into(input, params, &mut out)?;
+    plan_into_uncertain(input, uncertainty, params, &mut out)?;
     Ok(out)
 }
 
@@ -324,7 +363,18 @@ pub fn plan_into(
     params: &PlannerParams,
     out: &mut Plan,
 ) -> Result<(), PlanError> {
+    plan_into_uncertain(input, &Uncertainty::default(), params, out)
+}
+
+/// [`plan_uncertain`] into a caller-owned [`Plan`].
+pub fn plan_into_uncertain(
+    input: &PlanInput,
+    uncertainty: &Uncertainty,
+    params: &PlannerParams,
+    out: &mut Plan,
+) -> Result<(), PlanError> {
     validate(input, params)?;
+    validate_uncertainty(uncertainty, input.obstacles_now.len())?;
     let n = input.obstacles_now.len();
     let base = input.joints[0];
     let tip = input.joints[input.joints.len() - 1];
@@ -374,15 +424,21 @@ pub fn plan_into(
     let mut poly = [Point::zeros(); POLYGON_CAPACITY];
     poly[0] = base;
     poly[1] = grasp;
+    // The vertices' 1-sigma radii (O is the arm's base: certain).
+    let mut radii = [0.0; POLYGON_CAPACITY];
+    radii[1] = uncertainty.grasp_mm;
+    let obstacle_radius = |i: usize| uncertainty.obstacles_mm.get(i).copied().unwrap_or(0.0);
     out.count = out.swept + 1;
     for c in 0..out.count {
         // Candidate c (0 = C1) is limited by the swept obstacles c.. (for c >= 1,
         // those after the via obstacle sweep[c - 1]).
         let later = &out.sweep[c..out.swept];
-        for (slot, &i) in poly[2..].iter_mut().zip(later) {
-            *slot = at_grasp[i];
+        for (k, &i) in later.iter().enumerate() {
+            poly[2 + k] = at_grasp[i];
+            radii[2 + k] = obstacle_radius(i);
         }
-        let e = limit::evaluate(&poly[..2 + later.len()], oa, input.reach_mm, params);
+        let m = 2 + later.len();
+        let e = limit::evaluate_uncertain(&poly[..m], &radii[..m], oa, input.reach_mm, params);
         let via = c.checked_sub(1).map(|k| out.sweep[k]);
         let via_point = via.map(|i| at_grasp[i]);
         let length_mm = match via_point {
@@ -400,6 +456,7 @@ pub fn plan_into(
             perimeter_mm: e.perimeter_mm,
             feasibility_mm: e.feasibility_mm,
             feasible: e.feasible,
+            widening_mm: e.widening_mm,
             length_mm,
         };
     }
@@ -422,6 +479,32 @@ pub fn plan_into(
         })
     };
     Ok(())
+}
+
+fn validate_uncertainty(u: &Uncertainty, obstacles: usize) -> Result<(), PlanError> {
+    let bad = |v: f64| !(v.is_finite() && v >= 0.0);
+    if bad(u.grasp_mm) {
+        return Err(PlanError::Radius {
+            field: "grasp_mm",
+            index: 0,
+            value: u.grasp_mm,
+        });
+    }
+    if !u.obstacles_mm.is_empty() && u.obstacles_mm.len() != obstacles {
+        return Err(PlanError::Radius {
+            field: "obstacles_mm",
+            index: u.obstacles_mm.len(),
+            value: f64::NAN,
+        });
+    }
+    match u.obstacles_mm.iter().position(|&r| bad(r)) {
+        Some(index) => Err(PlanError::Radius {
+            field: "obstacles_mm",
+            index,
+            value: u.obstacles_mm[index],
+        }),
+        None => Ok(()),
+    }
 }
 
 fn validate(input: &PlanInput, params: &PlannerParams) -> Result<(), PlanError> {
@@ -477,6 +560,13 @@ fn validate(input: &PlanInput, params: &PlannerParams) -> Result<(), PlanError> 
             name: "delta_mm",
             value: params.delta_mm,
             why: "must be finite",
+        });
+    }
+    if !(params.uncertainty_sigmas.is_finite() && params.uncertainty_sigmas >= 0.0) {
+        return Err(PlanError::Parameter {
+            name: "uncertainty_sigmas",
+            value: params.uncertainty_sigmas,
+            why: "must be finite and >= 0",
         });
     }
     if !(params.convexity_tol_mm2.is_finite() && params.convexity_tol_mm2 >= 0.0) {

@@ -496,3 +496,63 @@ proptest! {
         prop_assert_eq!(p1.chosen().map(|c| c.path), p2.chosen().map(|c| c.path));
     }
 }
+
+#[test]
+fn uncertain_predictions_widen_eq_22_and_bad_radii_are_refused() {
+    let s = fig5();
+    let sure = plan(&s.input(), &PlannerParams::default()).expect("valid input");
+    assert_eq!(
+        plan_uncertain(
+            &s.input(),
+            &Uncertainty::default(),
+            &PlannerParams::default()
+        ),
+        Ok(sure)
+    );
+    let radii = [20.0; 4];
+    let u = Uncertainty {
+        grasp_mm: 20.0,
+        obstacles_mm: &radii,
+    };
+    let unsure = plan_uncertain(&s.input(), &u, &PlannerParams::default()).expect("valid input");
+    for (a, b) in sure.candidates().iter().zip(unsure.candidates()) {
+        assert_eq!(a.path, b.path);
+        if let (Some(fa), Some(fb)) = (a.feasibility_mm, b.feasibility_mm) {
+            // Eq. 22 moved by exactly the widening, which is positive.
+            assert!(b.widening_mm > 0.0, "{b:?}");
+            assert!((fb - fa - b.widening_mm).abs() < 1e-9);
+            assert!(
+                !b.feasible || a.feasible,
+                "uncertainty never makes a path feasible"
+            );
+        } else {
+            assert_eq!(b.widening_mm, 0.0);
+        }
+    }
+    let off = PlannerParams {
+        uncertainty_sigmas: 0.0,
+        ..PlannerParams::default()
+    };
+    assert_eq!(
+        plan_uncertain(&s.input(), &u, &off)
+            .expect("valid")
+            .candidates(),
+        sure.candidates()
+    );
+    for (grasp, list, field) in [
+        (f64::NAN, &radii[..], "grasp_mm"),
+        (-1.0, &radii[..], "grasp_mm"),
+        (0.0, &radii[..3], "obstacles_mm"),
+        (0.0, &[1.0, 1.0, f64::INFINITY, 1.0][..], "obstacles_mm"),
+    ] {
+        let u = Uncertainty {
+            grasp_mm: grasp,
+            obstacles_mm: list,
+        };
+        let e = plan_uncertain(&s.input(), &u, &PlannerParams::default());
+        assert!(
+            matches!(e, Err(PlanError::Radius { field: f, .. }) if f == field),
+            "{e:?}"
+        );
+    }
+}

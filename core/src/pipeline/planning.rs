@@ -2,7 +2,7 @@
 
 use super::{Observation, PathChoice, PipelineParams, PlanOutcome};
 use crate::arm::Frames;
-use crate::planner::{self, PlanInput};
+use crate::planner::{self, PlanInput, Uncertainty};
 use crate::predict::{PredictError, Predictor};
 use crate::types::*;
 
@@ -23,8 +23,12 @@ pub struct ScenePlanner {
     head: usize,
     resampled: Vec<Point>,
     predicted: Vec<Point>,
+    /// 1-sigma radius of each predicted point, mm.
+    radius: Vec<f64>,
     now_pts: [Point; MAX_OBSTACLES],
     grasp_pts: [Point; MAX_OBSTACLES],
+    /// 1-sigma radius of each obstacle's predicted centre at the grasp, mm.
+    grasp_radii: [f64; MAX_OBSTACLES],
     /// Predicted paths of the last plan: object first, then each obstacle.
     last_paths: Vec<Vec<Point>>,
 }
@@ -45,8 +49,10 @@ impl ScenePlanner {
             head: 0,
             resampled: vec![Point::zeros(); hp],
             predicted: vec![Point::zeros(); pp],
+            radius: vec![0.0; pp],
             now_pts: [Point::zeros(); MAX_OBSTACLES],
             grasp_pts: [Point::zeros(); MAX_OBSTACLES],
+            grasp_radii: [0.0; MAX_OBSTACLES],
             last_paths: (0..=MAX_OBSTACLES)
                 .map(|_| Vec::with_capacity(hp + pp))
                 .collect(),
@@ -104,9 +110,11 @@ impl ScenePlanner {
 
     /// Resamples the last `observe_s` seconds of one body's history at
     /// `history_points` even times and predicts `predicted_points` further ones.
-    /// Returns the last observed and last predicted points. Falls back to a body
-    /// standing still when prediction fails (too few points, degenerate motion).
-    fn predict_body(&mut self, body: Option<usize>) -> (Point, Point) {
+    /// Returns the last observed and last predicted points and the latter's
+    /// 1-sigma radius (0 where the predictor has none). Falls back to a body
+    /// standing still, radius 0, when prediction fails (too few points,
+    /// degenerate motion).
+    fn predict_body(&mut self, body: Option<usize>) -> (Point, Point, f64) {
         let n = self.resampled.len();
         let (t_last, p_last) = self.sample(self.len - 1, body);
         let window = self.params.observe_s.max(1e-3);
@@ -133,13 +141,19 @@ impl ScenePlanner {
         let ok = step > 0.0
             && self
                 .predictor
-                .predict(&self.resampled, &mut self.predicted)
+                .predict_with_radius(&self.resampled, &mut self.predicted, &mut self.radius)
                 .is_ok();
         if !ok {
             self.predicted.iter_mut().for_each(|p| *p = p_last);
+            self.radius.iter_mut().for_each(|r| *r = 0.0);
         }
         self.last_paths[slot].extend_from_slice(&self.predicted);
-        (p_last, *self.predicted.last().unwrap_or(&p_last))
+        let radius = self.radius.last().copied().unwrap_or(0.0);
+        (
+            p_last,
+            *self.predicted.last().unwrap_or(&p_last),
+            if radius.is_finite() { radius } else { 0.0 },
+        )
     }
 
     /// Predicts every body and chooses the path for an arm at `frames` whose
@@ -149,11 +163,12 @@ impl ScenePlanner {
             return None;
         }
         let (t_last, _) = self.sample(self.len - 1, None);
-        let (object_now, grasp_point) = self.predict_body(None);
+        let (object_now, grasp_point, grasp_radius) = self.predict_body(None);
         for j in 0..self.count {
-            let (now, at_grasp) = self.predict_body(Some(j));
+            let (now, at_grasp, radius) = self.predict_body(Some(j));
             self.now_pts[j] = now;
             self.grasp_pts[j] = at_grasp;
+            self.grasp_radii[j] = radius;
         }
         let input = PlanInput {
             joints: frames.points(),
@@ -163,22 +178,27 @@ impl ScenePlanner {
             obstacles_now: &self.now_pts[..self.count],
             obstacles_at_grasp: &self.grasp_pts[..self.count],
         };
-        let (choice, feasible) = match planner::plan(&input, &self.params.planner) {
-            Ok(plan) => match plan.chosen() {
-                Some(c) => (
-                    match c.via {
-                        None => PathChoice::Direct,
-                        Some(obstacle) => PathChoice::Via {
-                            path: c.path.0,
-                            obstacle,
-                        },
-                    },
-                    true,
-                ),
-                None => (PathChoice::Direct, false),
-            },
-            Err(_) => (PathChoice::Direct, false),
+        let uncertainty = Uncertainty {
+            grasp_mm: grasp_radius,
+            obstacles_mm: &self.grasp_radii[..self.count],
         };
+        let (choice, feasible) =
+            match planner::plan_uncertain(&input, &uncertainty, &self.params.planner) {
+                Ok(plan) => match plan.chosen() {
+                    Some(c) => (
+                        match c.via {
+                            None => PathChoice::Direct,
+                            Some(obstacle) => PathChoice::Via {
+                                path: c.path.0,
+                                obstacle,
+                            },
+                        },
+                        true,
+                    ),
+                    None => (PathChoice::Direct, false),
+                },
+                Err(_) => (PathChoice::Direct, false),
+            };
         Some(PlanOutcome {
             t: t_last,
             choice,

@@ -94,8 +94,16 @@ fn backtest(z: &[C], a: &Analysis) -> [f64; 5] {
 fn main() {
     if std::env::var("TIMING").is_ok() {
         use pursuit_core::predict::{PredictParams, Predictor};
-        for c in FAMILY {
-            let pts = c.points(N);
+        let line: Vec<Point> = (0..N)
+            .map(|j| Point::new(3.0 * j as f64, 1.0 * j as f64))
+            .collect();
+        let only_line = std::env::var("TIMING").ok().as_deref() == Some("line");
+        for (name, pts) in FAMILY
+            .iter()
+            .map(|c| (c.name(), c.points(N)))
+            .chain([("line".to_string(), line)])
+            .filter(|(n, _)| !only_line || n == "line")
+        {
             let mut noise = Noise::new(1);
             let obs: Vec<Point> = pts.iter().map(|p| p + noise.point(0.5)).collect();
             let mut p = Predictor::new(PredictParams::default(), N).expect("valid");
@@ -106,8 +114,8 @@ fn main() {
                     .expect("predicts");
             }
             println!(
-                "{:<15} {:6.1} us",
-                c.name(),
+                "{:<15} {:6.1} us per prediction",
+                name,
                 t0.elapsed().as_secs_f64() / 2000.0 * 1e6
             );
         }

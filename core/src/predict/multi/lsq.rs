@@ -79,6 +79,25 @@ impl Normal {
         self.count += 1;
     }
 
+    /// Normal equations from sums accumulated elsewhere: `g` the lower triangle
+    /// of `G` (`g[i][j] = sum conj(phi_i) phi_j`, `j <= i < p`), `b`, `z^H z` and
+    /// the point count.
+    pub fn from_sums(
+        p: usize,
+        g: [[C; MAX_BASIS]; MAX_BASIS],
+        b: [C; MAX_BASIS],
+        zz: f64,
+        count: usize,
+    ) -> Self {
+        Self {
+            p: p.min(MAX_BASIS),
+            g,
+            b,
+            zz,
+            count,
+        }
+    }
+
     /// Points added.
     pub fn count(&self) -> usize {
         self.count

@@ -174,7 +174,7 @@ impl Method for Multi {
 const RSS_FLOOR: f64 = 1e-12;
 
 /// Tolerance of the turn-rate search, rad per half window.
-const TURN_TOL: f64 = 1e-6;
+const TURN_TOL: f64 = 1e-5;
 
 /// Every model's fit over one window and the model chosen.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -210,7 +210,7 @@ pub fn analyse(xs: &[f64], ys: &[f64], params: &MultiParams, z: &mut [C]) -> Ana
     fits[Model::Ca.index()] = ca;
     fits[Model::Cubic.index()] = cubic;
     let allowed = |model: Model| params.models[model.index()];
-    if allowed(Model::Ct) || allowed(Model::Cta) {
+    if (allowed(Model::Ct) || allowed(Model::Cta)) && !straight(&fits, z, allowed) {
         // CTA's search starts from CT's turn rate: near it on every path where
         // the turn matters.
         let mut guess = models::turn_rate_guess(z) * frame.scale;
@@ -235,6 +235,11 @@ pub fn analyse(xs: &[f64], ys: &[f64], params: &MultiParams, z: &mut [C]) -> Ana
     // below 1e-12 z^H z (an RMS under 1e-6 of the window's spread) count as 0.
     let floor = RSS_FLOOR * z.iter().map(|v| v.norm_sqr()).sum::<f64>();
     let choice = select(&fits, params.significance, floor);
+    for m in [Some(choice.model), choice.parent].into_iter().flatten() {
+        if let Some(f) = &mut fits[m.index()] {
+            models::profile(f, z, params.turn_search_rad);
+        }
+    }
     let probe_of = |m: Model| fits[m.index()].and_then(|f| models::probe(&f, z));
     Analysis {
         chosen: choice.model,
@@ -248,6 +253,28 @@ pub fn analyse(xs: &[f64], ys: &[f64], params: &MultiParams, z: &mut [C]) -> Ana
         points: m,
     }
 }
+
+/// `true` when no turning model could pass its test, so their search can be
+/// skipped: CA is no better than CV even at [`TURN_PRETEST`] (a turn and an
+/// acceleration take the same curvature from the window, the turn with one
+/// parameter and CA with two: a likelihood ratio under 3.2 for CA leaves the turn
+/// a p-value over 0.07, far above the tests' level), and CV's residual is within
+/// twice the noise the second differences show (else CA's own residual could
+/// hide a turn, as on a path going round a full circle in the window).
+fn straight(fits: &[Option<ModelFit>; 5], z: &[C], allowed: impl Fn(Model) -> bool) -> bool {
+    let (Some(cv), Some(ca)) = (&fits[Model::Cv.index()], &fits[Model::Ca.index()]) else {
+        return false;
+    };
+    if !(allowed(Model::Cv) && allowed(Model::Ca)) {
+        return false;
+    }
+    let lr = (cv.sol.rss - ca.sol.rss) / ca.residual_variance();
+    stats::chi2_sf(lr, 2) > TURN_PRETEST
+        && cv.residual_variance() <= 2.0 * models::second_difference_variance(z)
+}
+
+/// The pre-test level of [`straight`].
+const TURN_PRETEST: f64 = 0.2;
 
 /// The walk of likelihood-ratio tests up the nesting lattice (module doc) over
 /// the fitted models; residuals below `floor` (mm^2) count as zero. Starts from

@@ -322,13 +322,33 @@ pub fn fit_polys(z: &[C], frame: Frame, origin: C) -> [Option<ModelFit>; 3] {
 }
 
 /// The normal equations of the first `p` powers `1, s, ...` over `z[k]` at
-/// sample index `k` of `frame`.
+/// sample index `k` of `frame`. The powers are real, so `G` is the Hankel matrix
+/// of the moments `sum s^(i+j)`: one pass accumulates those and `sum s^i z`.
 pub fn poly_normal(p: usize, z: &[C], frame: Frame) -> Normal {
-    let mut n = Normal::new(p);
+    let p = p.min(MAX_BASIS);
+    let zero = C::new(0.0, 0.0);
+    let mut moments = [0.0; 2 * MAX_BASIS - 1];
+    let mut b = [zero; MAX_BASIS];
+    let mut zz = 0.0;
     for (k, &zk) in z.iter().enumerate() {
-        n.add(&poly_basis(frame.s(k as f64)), zk);
+        let s = frame.s(k as f64);
+        let mut power = 1.0;
+        for (i, m) in moments[..2 * p - 1].iter_mut().enumerate() {
+            *m += power;
+            if i < p {
+                b[i] += zk * power;
+            }
+            power *= s;
+        }
+        zz += zk.norm_sqr();
     }
-    n
+    let mut g = [[zero; MAX_BASIS]; MAX_BASIS];
+    for i in 0..p {
+        for j in 0..=i {
+            g[i][j] = C::new(moments[i + j], 0.0);
+        }
+    }
+    Normal::from_sums(p, g, b, zz, z.len())
 }
 
 /// The bias probe of `fit` over the same window: the fit of the next richer
@@ -351,6 +371,72 @@ pub fn probe(fit: &ModelFit, z: &[C]) -> Option<Solution> {
 /// index `k` of `frame`.
 pub fn solve_turn(model: Model, z: &[C], frame: Frame, w: f64) -> Option<Solution> {
     turn_normal(model.basis_len(), z, frame, w).solve(model.basis_len())
+}
+
+/// The residual sum of squares of turning `model` at `w`, infinite when
+/// degenerate: the objective of the turn-rate search. The same fit as
+/// [`solve_turn`], with the sums of its two or three basis functions
+/// accumulated in straight-line code (no `F3`, one division per call).
+pub fn turn_rss(model: Model, z: &[C], frame: Frame, w: f64) -> f64 {
+    let p = model.basis_len();
+    let zero = C::new(0.0, 0.0);
+    let one = C::new(1.0, 0.0);
+    let inv_iw = if w != 0.0 {
+        C::new(0.0, -1.0 / w)
+    } else {
+        zero
+    };
+    let ds = 1.0 / frame.scale;
+    let mut s = frame.s(0.0);
+    let (sn, cs) = (w * s).sin_cos();
+    let mut e = C::new(cs, sn);
+    let (sn, cs) = (w * ds).sin_cos();
+    let step = C::new(cs, sn);
+    let (mut s1, mut s2, mut s11, mut s21, mut s22) = (zero, zero, 0.0, zero, 0.0);
+    let (mut b0, mut b1, mut b2, mut zz) = (zero, zero, zero, 0.0);
+    for &zk in z {
+        let x = w * s;
+        let (f1, f2) = if x.abs() < SERIES_BELOW {
+            let ix = C::new(0.0, x);
+            let mut term = one;
+            let (mut a, mut b) = (zero, zero);
+            for k in 0..6 {
+                a += term * INV[k + 1];
+                b += term * INV[k + 2];
+                term *= ix * INV[k + 1];
+            }
+            (a * s, b * (s * s))
+        } else {
+            let f1 = (e - one) * inv_iw;
+            (f1, (e * s - f1) * inv_iw)
+        };
+        let (c1, c2) = (f1.conj(), f2.conj());
+        s1 += f1;
+        s11 += f1.norm_sqr();
+        b0 += zk;
+        b1 += c1 * zk;
+        if p > 2 {
+            s2 += f2;
+            s21 += c2 * f1;
+            s22 += f2.norm_sqr();
+            b2 += c2 * zk;
+        }
+        zz += zk.norm_sqr();
+        e *= step;
+        s += ds;
+    }
+    let mut g = [[zero; MAX_BASIS]; MAX_BASIS];
+    g[0][0] = C::new(z.len() as f64, 0.0);
+    g[1][0] = s1.conj();
+    g[1][1] = C::new(s11, 0.0);
+    g[2][0] = s2.conj();
+    g[2][1] = s21;
+    g[2][2] = C::new(s22, 0.0);
+    let mut b = [zero; MAX_BASIS];
+    b[..3].copy_from_slice(&[b0, b1, b2]);
+    Normal::from_sums(p, g, b, zz, z.len())
+        .solve(p)
+        .map_or(f64::INFINITY, |sol| sol.rss)
 }
 
 /// The normal equations of the first `p` turn basis functions at `w`.
@@ -393,9 +479,8 @@ pub fn turn_rate_guess(z: &[C]) -> f64 {
 /// Fits turning `model` (`Ct` or `Cta`) by variable projection: Brent's method
 /// on the residual over `w` (rad per unit of `s`) to `tol`, first within
 /// [`NARROW`] of `guess`, the window doubling and moving on while the minimum
-/// lands on its edge, never beyond `guess +- bracket`; then the residual's
-/// curvature at the optimum for `var_w`. `None` when the window is too short or
-/// degenerate.
+/// lands on its edge, never beyond `guess +- bracket`. `var_w` is left 0 (see
+/// [`profile`]). `None` when the window is too short or degenerate.
 pub fn fit_turn(
     model: Model,
     z: &[C],
@@ -408,7 +493,7 @@ pub fn fit_turn(
     if z.len() < model.min_points() {
         return None;
     }
-    let rss = |w: f64| solve_turn(model, z, frame, w).map_or(f64::INFINITY, |s| s.rss);
+    let rss = |w: f64| turn_rss(model, z, frame, w);
     let (lo_limit, hi_limit) = (guess - bracket, guess + bracket);
     let (mut centre, mut half) = (guess, NARROW.min(bracket));
     let w = loop {
@@ -422,26 +507,56 @@ pub fn fit_turn(
         (centre, half) = (w, 2.0 * half);
     };
     let sol = solve_turn(model, z, frame, w)?;
-    let plus = solve_turn(model, z, frame, w + DW)?;
-    let minus = solve_turn(model, z, frame, w - DW)?;
-    // Curvature of the residual at the optimum: var(w) = 2 s2 / RSS''(w).
-    let curvature = (plus.rss - 2.0 * sol.rss + minus.rss) / (DW * DW);
-    let fit = ModelFit {
+    Some(ModelFit {
         model,
         w,
         sol,
         var_w: 0.0,
-        profile: [plus.c, minus.c],
+        profile: [sol.c; 2],
         frame,
         origin,
+    })
+}
+
+/// The turn rate's variance of a [`fit_turn`] fit over the same window `z`,
+/// from the residual's curvature at the optimum (`var(w) = 2 s2 / RSS''(w)`,
+/// at most `bracket^2`), and the fits at `w +- DW` for the profile's slope. Only
+/// the fits a prediction uses need it.
+pub fn profile(fit: &mut ModelFit, z: &[C], bracket: f64) {
+    if !fit.model.turns() {
+        return;
+    }
+    let (Some(plus), Some(minus)) = (
+        solve_turn(fit.model, z, fit.frame, fit.w + DW),
+        solve_turn(fit.model, z, fit.frame, fit.w - DW),
+    ) else {
+        fit.var_w = bracket * bracket;
+        return;
     };
+    let curvature = (plus.rss - 2.0 * fit.sol.rss + minus.rss) / (DW * DW);
     let s2 = fit.residual_variance();
-    let var_w = if curvature > 0.0 {
+    fit.var_w = if curvature > 0.0 {
         (2.0 * s2 / curvature).min(bracket * bracket)
     } else {
         bracket * bracket
     };
-    Some(ModelFit { var_w, ..fit })
+    fit.profile = [plus.c, minus.c];
+}
+
+/// Per-axis noise variance estimated from second differences,
+/// `sum |z_{k+1} - 2 z_k + z_{k-1}|^2 / (12 (m - 2))` (each difference of white
+/// noise has variance 6 sigma^2 per axis): close to the noise on a path whose
+/// acceleration per sample is small against it, larger otherwise.
+pub fn second_difference_variance(z: &[C]) -> f64 {
+    let m = z.len();
+    if m < 3 {
+        return f64::INFINITY;
+    }
+    let sum: f64 = z
+        .windows(3)
+        .map(|w| (w[2] - w[1] * 2.0 + w[0]).norm_sqr())
+        .sum();
+    sum / (12.0 * (m - 2) as f64)
 }
 
 /// First half-width of the turn-rate search, rad per unit of `s`: the guess of
@@ -591,6 +706,46 @@ mod tests {
             for t in [45.0, 59.0] {
                 let p = fit.point(t);
                 assert!((C::new(p.x, p.y) - f(t)).norm() < 1e-3, "{model:?} at {t}");
+            }
+        }
+    }
+
+    #[test]
+    fn moment_normal_equations_match_the_general_ones() {
+        let frame = Frame::of_window(17);
+        let z = window(|t| C::new(0.2 * t * t - t, 3.0 * (0.3 * t).sin()), 17);
+        let fast = poly_normal(5, &z, frame);
+        let mut slow = Normal::new(5);
+        for (k, &zk) in z.iter().enumerate() {
+            slow.add(&poly_basis(frame.s(k as f64)), zk);
+        }
+        for p in 1..=5 {
+            let (a, b) = (
+                fast.solve(p).expect("regular"),
+                slow.solve(p).expect("regular"),
+            );
+            for j in 0..p {
+                assert!((a.c[j] - b.c[j]).norm() < 1e-9, "{p} {j}");
+            }
+            assert!((a.rss - b.rss).abs() < 1e-9 * b.rss.max(1.0));
+        }
+    }
+
+    #[test]
+    fn the_search_objective_is_the_fit_residual() {
+        let frame = Frame::of_window(30);
+        let z = window(
+            |t| C::new(0.0, 0.04 * t).exp() * (90.0 + t) + C::new(0.3 * (t * 1.7).sin(), 0.0),
+            30,
+        );
+        for model in [Model::Ct, Model::Cta] {
+            for w in [0.0, 1e-3, 0.4, 1.2, -2.0] {
+                let a = turn_rss(model, &z, frame, w);
+                let b = solve_turn(model, &z, frame, w).expect("regular").rss;
+                assert!(
+                    (a - b).abs() <= 1e-9 * b.max(1.0),
+                    "{model:?} {w}: {a} vs {b}"
+                );
             }
         }
     }

@@ -77,6 +77,9 @@ fn quick_bench_reports_every_key() {
             }
         }
     }
+    for p in ["p50_us", "p99_us"] {
+        keys.push(format!("planner.poly_bodies_17_hist_40.{p}"));
+    }
     for hz in [1000, 2000, 5000, 10000] {
         keys.push(format!("rate.hz_{hz}.ticks"));
         count(&v, &format!("rate.hz_{hz}.missed"));

@@ -23,7 +23,8 @@
 //!   "ipc":     { "iceoryx2": {"p50_us", "p99_us", "p999_us", "max_us"}, "uds": {..}, "udp": {..},
 //!                "floor": {..}, "vs_uds_p99", "vs_udp_p99", "vs_floor_p99" },
 //!   "planner": { "bodies_5_hist_40": {"p50_us", "p99_us"}, "bodies_5_hist_200", "bodies_17_hist_40",
-//!                "bodies_17_hist_200", "bodies_65_hist_40", "bodies_65_hist_200" },
+//!                "bodies_17_hist_200", "bodies_65_hist_40", "bodies_65_hist_200" (default predictor),
+//!                "poly_bodies_17_hist_40" },
 //!   "rate":    { "hz_1000": {"ticks", "missed", "missed_pct"}, "hz_2000", "hz_5000", "hz_10000",
 //!                "max_hz" },
 //!   "memory":  { "daemon_rss_mib": max of the samples, "daemon_rss_last_mib", "samples": count },
@@ -407,13 +408,14 @@ impl BenchReport {
                 peer::PEER_FIFO_PRIORITY
             );
         }
-        let _ = writeln!(s, "\nplanner update (us)          p50       p99");
+        let _ = writeln!(s, "\nplanner update (us)                 p50       p99");
         for c in &self.planner {
             let _ = writeln!(
                 s,
-                "{:>2} bodies, {:>3} points  {:>9.1} {:>9.1}",
+                "{:>2} bodies, {:>3} points, {:<5}  {:>9.1} {:>9.1}",
                 c.bodies,
                 c.history_points,
+                c.mode.name(),
                 us(c.update.p50),
                 us(c.update.p99)
             );

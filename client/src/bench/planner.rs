@@ -1,7 +1,9 @@
 //! `planner`: the planner thread's update, [`ScenePlanner::observe`] followed by
 //! [`ScenePlanner::plan`], timed together, for 5, 17 and 65 bodies (the object and
 //! 4, 16 or 64 obstacles) and history windows of 40 and 200 points
-//! ([`PipelineParams::history_points`]), other parameters default.
+//! ([`PipelineParams::history_points`]), other parameters default (so the
+//! default predictor, `multi`); and, for comparison, the [`COMPARED`] predictors
+//! at 17 bodies and 40 points.
 //!
 //! The scene: observations at 50 Hz with 0.5 mm of deterministic pseudo-noise;
 //! the object on a slow arc in front of the arm, the obstacles on a golden-angle
@@ -12,6 +14,7 @@
 use hdrhistogram::Histogram;
 use pursuit_core::arm::{ArmModel, joints_from};
 use pursuit_core::pipeline::{Observation, PipelineParams, ScenePlanner};
+use pursuit_core::predict::{PredictMode, PredictParams};
 use pursuit_core::types::*;
 use pursuitd::clock::monotonic_ns;
 
@@ -23,10 +26,14 @@ pub const OBSERVATION_HZ: f64 = 50.0;
 pub const OBSTACLES: [usize; 3] = [4, 16, 64];
 /// History windows, points.
 pub const HISTORIES: [usize; 2] = [40, 200];
+/// Other predictors timed at 17 bodies and 40 points, beside the default.
+pub const COMPARED: [PredictMode; 1] = [PredictMode::Poly];
 
 /// One case's update times.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlannerCase {
+    /// The predictor.
+    pub mode: PredictMode,
     /// Bodies: the object and the obstacles.
     pub bodies: usize,
     /// History points.
@@ -36,9 +43,15 @@ pub struct PlannerCase {
 }
 
 impl PlannerCase {
-    /// The JSON key, `bodies_{b}_hist_{h}`.
+    /// The JSON key, `bodies_{b}_hist_{h}` for the default predictor, else
+    /// `{mode}_bodies_{b}_hist_{h}`.
     pub fn key(&self) -> String {
-        format!("bodies_{}_hist_{}", self.bodies, self.history_points)
+        let case = format!("bodies_{}_hist_{}", self.bodies, self.history_points);
+        if self.mode == PredictMode::default() {
+            case
+        } else {
+            format!("{}_{case}", self.mode)
+        }
     }
 }
 
@@ -80,40 +93,59 @@ fn noise(k: u64, channel: u64) -> f64 {
 
 /// Times `updates` updates of every case.
 pub fn run(updates: usize) -> Vec<PlannerCase> {
+    let mut cases: Vec<(PredictMode, usize, usize)> = Vec::new();
+    for &n in &OBSTACLES {
+        for &hp in &HISTORIES {
+            cases.push((PredictMode::default(), n, hp));
+        }
+    }
+    cases.extend(COMPARED.map(|m| (m, 16, 40)));
+    cases
+        .into_iter()
+        .map(|(mode, n, hp)| time_case(mode, n, hp, updates))
+        .collect()
+}
+
+/// Times `updates` updates with `obstacles` obstacles, `history_points` points
+/// and the predictor `mode`.
+fn time_case(
+    mode: PredictMode,
+    obstacles: usize,
+    history_points: usize,
+    updates: usize,
+) -> PlannerCase {
     let arm = ArmModel::paper();
     let q0 = joints_from(&[0.3, 0.3, 0.6, 0.5, 0.5, 0.8]).expect("six joints fit");
     let frames = arm.frames(&q0);
-    let mut out = Vec::new();
-    for &n in &OBSTACLES {
-        for &hp in &HISTORIES {
-            let params = PipelineParams {
-                history_points: hp,
-                ..PipelineParams::default()
-            };
-            let mut planner =
-                ScenePlanner::new(params).expect("default prediction parameters are valid");
-            let mut h: Histogram<u64> = stats::histogram();
-            let fill = (params.observe_s * OBSERVATION_HZ).round() as usize;
-            for k in 0..fill {
-                planner.observe(&observation(k as f64 / OBSERVATION_HZ, n));
-            }
-            for k in fill..fill + updates {
-                let obs = observation(k as f64 / OBSERVATION_HZ, n);
-                let t0 = monotonic_ns();
-                planner.observe(&obs);
-                let plan = planner.plan(&frames, arm.reach());
-                let t1 = monotonic_ns();
-                std::hint::black_box(plan);
-                stats::record(&mut h, t1 - t0);
-            }
-            out.push(PlannerCase {
-                bodies: n + 1,
-                history_points: hp,
-                update: Summary::of(&h),
-            });
-        }
+    let params = PipelineParams {
+        history_points,
+        predict: PredictParams {
+            mode,
+            ..PredictParams::default()
+        },
+        ..PipelineParams::default()
+    };
+    let mut planner = ScenePlanner::new(params).expect("default prediction parameters are valid");
+    let mut h: Histogram<u64> = stats::histogram();
+    let fill = (params.observe_s * OBSERVATION_HZ).round() as usize;
+    for k in 0..fill {
+        planner.observe(&observation(k as f64 / OBSERVATION_HZ, obstacles));
     }
-    out
+    for k in fill..fill + updates {
+        let obs = observation(k as f64 / OBSERVATION_HZ, obstacles);
+        let t0 = monotonic_ns();
+        planner.observe(&obs);
+        let plan = planner.plan(&frames, arm.reach());
+        let t1 = monotonic_ns();
+        std::hint::black_box(plan);
+        stats::record(&mut h, t1 - t0);
+    }
+    PlannerCase {
+        mode,
+        bodies: obstacles + 1,
+        history_points,
+        update: Summary::of(&h),
+    }
 }
 
 #[cfg(test)]
@@ -130,11 +162,12 @@ mod tests {
         }
         assert!(planner.plan(&frames, arm.reach()).is_some(), "no plan");
         let cases = run(3);
-        assert_eq!(cases.len(), 6);
+        assert_eq!(cases.len(), 6 + COMPARED.len());
         for c in &cases {
             assert!(c.update.count == 3 && c.update.p50 > 0.0, "{c:?}");
         }
         assert_eq!(cases[5].key(), "bodies_65_hist_200");
+        assert_eq!(cases[6].key(), "poly_bodies_17_hist_40");
     }
 
     #[test]

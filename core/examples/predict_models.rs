@@ -16,6 +16,7 @@ use pursuit_core::Point;
 use pursuit_core::predict::family::{Curve, FAMILY};
 use pursuit_core::predict::multi::lsq::C;
 use pursuit_core::predict::multi::models::{self, Model, ModelFit};
+use pursuit_core::predict::multi::turn;
 use pursuit_core::predict::multi::{self, Analysis, MultiParams};
 use pursuit_core::predict::{poly, ssi};
 use pursuit_core::scene::Noise;
@@ -68,7 +69,7 @@ fn backtest(z: &[C], a: &Analysis) -> [f64; 5] {
         for o in [N / 2, 5 * N / 8, 3 * N / 4, 7 * N / 8] {
             let head = &z[..o];
             let fold = if f.model.turns() {
-                models::fit_turn(f.model, head, f.frame, C::new(0.0, 0.0), f.w, 0.5, 1e-2)
+                turn::fit_turn(f.model, head, f.frame, C::new(0.0, 0.0), f.w, 0.5, 1e-2)
             } else {
                 models::fit_polys(head, f.frame, C::new(0.0, 0.0))[[
                     Model::Cv,
@@ -200,7 +201,16 @@ fn main() {
                 let mut out = vec![Point::zeros(); K];
                 poly::extrapolate(&xs, &ys, 9.21, &mut out);
                 poly += ssi(&out, truth, R_S).mean;
-                let a = multi::analyse(&xs, &ys, &params, &mut zbuf);
+                let production = multi::analyse(&xs, &ys, &params, &mut zbuf);
+                // Every model fitted on its own (no pre-test) for the other rules.
+                let mut a = production;
+                for m in Model::ALL {
+                    let only = MultiParams {
+                        significance: params.significance,
+                        ..MultiParams::only(m)
+                    };
+                    a.fits[m.index()] = multi::analyse(&xs, &ys, &only, &mut zbuf).fits[m.index()];
+                }
                 let zs: Vec<C> = obs.iter().map(|p| C::new(p.x, p.y)).collect();
                 let pred = |m: Model| -> Vec<Point> {
                     (1..=K)
@@ -216,7 +226,7 @@ fn main() {
                 }
                 let bt = backtest(&zs, &a);
                 let lrt: Vec<Point> = (1..=K)
-                    .map(|l| a.point(l).unwrap_or(Point::new(1e9, 1e9)))
+                    .map(|l| production.point(l).unwrap_or(Point::new(1e9, 1e9)))
                     .collect();
                 rule[0] += ssi(&lrt, truth, R_S).mean;
                 let picked = [
@@ -246,12 +256,12 @@ fn main() {
                     .collect();
                 rule[4] += ssi(&blend, truth, R_S).mean;
                 rule[5] += Model::ALL.into_iter().map(score).fold(0.0, f64::max);
-                picks[a.chosen.index()] += 1;
+                picks[production.chosen.index()] += 1;
                 let chosen = lrt;
                 for j in 0..K {
                     let d = (chosen[j] - truth[j]).norm();
-                    let (nv, diff, own) = a.radius_parts(j + 1).unwrap_or((0.0, 0.0, 0.0));
-                    let r = a.radius_mm(j + 1).unwrap_or(0.0);
+                    let (nv, diff, own) = production.radius_parts(j + 1).unwrap_or((0.0, 0.0, 0.0));
+                    let r = production.radius_mm(j + 1).unwrap_or(0.0);
                     cov[0] += usize::from(d <= r);
                     cov[1] += usize::from(d <= (nv + (diff - own).max(0.0)).sqrt());
                     cov[2] += usize::from(d <= nv.sqrt());

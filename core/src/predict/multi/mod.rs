@@ -39,6 +39,7 @@
 pub mod lsq;
 pub mod models;
 pub mod stats;
+pub mod turn;
 
 use super::{Method, PredictError, PredictMode, PredictParams};
 use crate::types::Point;
@@ -90,7 +91,10 @@ impl MultiParams {
 }
 
 /// The probe difference counts as bias only beyond this many times its own
-/// noise (draft).
+/// noise: under a right model `|diff|^2 / own` is exponential with mean 1, so a
+/// margin of 2 leaves a (small) bias term on `e^-2 = 14 %` of the windows (at 1,
+/// on 37 %, and the radius covers 50-60 % on the paths the models hold:
+/// `core/examples/predict_models.rs`, column `cov_m1`).
 pub const PROBE_NOISE_MARGIN: f64 = 2.0;
 
 /// The `multi` mode as a [`Method`]: [`analyse`] over the last
@@ -213,11 +217,11 @@ pub fn analyse(xs: &[f64], ys: &[f64], params: &MultiParams, z: &mut [C]) -> Ana
     if (allowed(Model::Ct) || allowed(Model::Cta)) && !straight(&fits, z, allowed) {
         // CTA's search starts from CT's turn rate: near it on every path where
         // the turn matters.
-        let mut guess = models::turn_rate_guess(z) * frame.scale;
+        let mut guess = turn::turn_rate_guess(z) * frame.scale;
         let bracket = params.turn_search_rad;
         for model in [Model::Ct, Model::Cta] {
             if allowed(model) {
-                let fit = models::fit_turn(model, z, frame, origin, guess, bracket, TURN_TOL);
+                let fit = turn::fit_turn(model, z, frame, origin, guess, bracket, TURN_TOL);
                 if let Some(f) = &fit {
                     guess = f.w;
                 }
@@ -237,7 +241,7 @@ pub fn analyse(xs: &[f64], ys: &[f64], params: &MultiParams, z: &mut [C]) -> Ana
     let choice = select(&fits, params.significance, floor);
     for m in [Some(choice.model), choice.parent].into_iter().flatten() {
         if let Some(f) = &mut fits[m.index()] {
-            models::profile(f, z, params.turn_search_rad);
+            turn::profile(f, z, params.turn_search_rad);
         }
     }
     let probe_of = |m: Model| fits[m.index()].and_then(|f| models::probe(&f, z));

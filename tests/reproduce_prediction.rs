@@ -189,3 +189,44 @@ fn closest_sigma_is_on_the_grid() {
     assert!(SIGMA_GRID_MM.contains(&c.sigma_mm));
     assert!(c.rms_gap.is_finite() && c.rms_gap < 0.01, "{c:?}");
 }
+
+#[test]
+fn figures_are_written_for_every_curve_and_every_family_path() {
+    let dir = std::env::temp_dir().join(format!("pursuit-prediction-figs-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let section = pursuit_client::reproduce::prediction::run(Some(&dir)).expect("runs");
+    let names: Vec<String> = section
+        .figures
+        .iter()
+        .map(|p| {
+            p.file_name()
+                .expect("a file")
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect();
+    for curve in TABLE3_CURVES {
+        assert!(
+            names.contains(&format!("prediction_path_{curve}.svg")),
+            "{names:?}"
+        );
+        assert!(
+            names.contains(&format!("prediction_ssi_{curve}.svg")),
+            "{names:?}"
+        );
+    }
+    for c in pursuit_core::predict::family::FAMILY {
+        let f = dir.join(format!("prediction_family_{}.svg", c.name()));
+        let svg = std::fs::read_to_string(&f).expect("written");
+        assert!(
+            svg.contains("predicted (multi)") && svg.contains("1-sigma radius"),
+            "{f:?}"
+        );
+    }
+    // Every mode is drawn on the Fig. 9 paths.
+    let svg = std::fs::read_to_string(dir.join("prediction_path_circle.svg")).expect("written");
+    for mode in PredictMode::ALL {
+        assert!(svg.contains(&format!("predicted ({mode})")), "{mode}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -321,6 +321,62 @@ fn figures(dir: &Path) -> anyhow::Result<Vec<std::path::PathBuf>> {
         fig.write_svg(&path)?;
         files.push(path);
     }
+    files.extend(family_figures(dir)?);
+    Ok(files)
+}
+
+/// One figure per family curve: run 0 at the first family sigma, the real path,
+/// the observations, the `poly` and `multi` predictions and `multi`'s 1-sigma
+/// radius around each of its points.
+fn family_figures(dir: &Path) -> anyhow::Result<Vec<std::path::PathBuf>> {
+    let sigma = FAMILY_SIGMAS_MM[0];
+    let mut files = Vec::new();
+    let mut poly = predictor(PredictMode::Poly)?;
+    let mut multi = predictor(PredictMode::Multi)?;
+    for (index, curve) in FAMILY.into_iter().enumerate() {
+        let source = Source::Family(curve);
+        let path_points = source.points(0);
+        // The seed of run 0 of this curve's row in the family table.
+        let mut noise = Noise::new(200_000 + 1_000 * (Curve::ALL.len() + index) as u64);
+        let observed: Vec<Point> = path_points[..OBSERVED]
+            .iter()
+            .map(|p| p + noise.point(sigma))
+            .collect();
+        let mut out = vec![Point::zeros(); HORIZON];
+        let mut radius = vec![0.0; HORIZON];
+        let mut fig = Figure::new(
+            &format!(
+                "{}: prediction and 1-sigma radius (sigma {sigma} mm, run 0)",
+                curve.name()
+            ),
+            "x (mm)",
+            "y (mm)",
+        )
+        .equal_aspect(true);
+        fig.line("real path", palette(7), pts(&path_points)).points(
+            "observed (noisy)",
+            palette(0),
+            pts(&observed),
+        );
+        poly.predict(&observed, &mut out)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", curve.name()))?;
+        fig.line("predicted (poly)", palette(4), pts(&out));
+        multi
+            .predict_with_radius(&observed, &mut out, &mut radius)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", curve.name()))?;
+        fig.line("predicted (multi)", palette(5), pts(&out))
+            .circles(
+                "1-sigma radius (multi)",
+                palette(5),
+                out.iter()
+                    .zip(&radius)
+                    .map(|(p, r)| ((p.x, p.y), *r))
+                    .collect(),
+            );
+        let path = figure_path(dir, &format!("prediction_family_{}.svg", curve.name()))?;
+        fig.write_svg(&path)?;
+        files.push(path);
+    }
     Ok(files)
 }
 

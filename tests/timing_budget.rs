@@ -5,7 +5,7 @@
 //!
 //! This VM now and then stalls as a whole for ~100 ms (both vCPUs; seen by every
 //! process at once). The daemon cannot keep deadlines the machine does not keep, so
-//! a bare deadline sleeper (`pursuitd::timing::floor_loop`, what cyclictest
+//! a bare deadline sleeper (`pursuit_rt::timing::floor_loop`, what cyclictest
 //! measures) runs beside it at the same priority, and the deadlines the floor
 //! missed too are not held against the daemon: the budget is 1 % of the ticks plus
 //! the floor's own misses.
@@ -88,13 +88,13 @@ fn ten_seconds_at_1khz_under_load_meet_the_budget() {
     // The machine's floor over the same 10 s: a bare deadline sleeper at the daemon's
     // priority on the daemon's control CPU (1), so it sees the same stalls.
     let floor = std::thread::spawn(|| {
-        let rt = pursuitd::rt::apply(&pursuitd::rt::RtConfig {
+        let rt = pursuit_rt::rt::apply(&pursuit_rt::rt::RtConfig {
             mlock: false,
             fifo_priority: Some(80),
             cpus: Some(vec![1]),
             timer_slack_ns: Some(1),
         });
-        let run = pursuitd::timing::floor_loop(1000.0, Duration::from_secs(10), |_| {})
+        let run = pursuit_rt::timing::floor_loop(1000.0, Duration::from_secs(10), |_| {})
             .expect("floor loop at 1 kHz");
         (run, rt.to_string())
     });

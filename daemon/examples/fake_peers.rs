@@ -16,7 +16,7 @@ use pursuit_interface::{
     DaemonStatus, Header, JointCommand, JointState, Observation, Phase, ServiceNames,
     iceoryx2_config, open_node, publisher, subscriber,
 };
-use pursuitd::clock::monotonic_ns;
+use pursuit_rt::clock::monotonic_ns;
 use pursuitd::scenario::ideal_observation;
 
 fn main() -> anyhow::Result<()> {

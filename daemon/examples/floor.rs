@@ -8,8 +8,8 @@
 use std::time::Duration;
 
 use hdrhistogram::Histogram;
-use pursuitd::rt;
-use pursuitd::timing::floor_loop;
+use pursuit_rt::rt;
+use pursuit_rt::timing::floor_loop;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();

@@ -22,7 +22,7 @@
 //! when it may use two or more. `rt.process_cpus` pins every other thread; `"auto"`
 //! takes the CPUs the control thread does not use. `rt.keep_awake` runs a
 //! `SCHED_IDLE` spinner on the control thread's CPUs (only when they are pinned);
-//! see [`crate::cpus`] for why.
+//! see [`pursuit_rt::cpus`] for why.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -30,9 +30,13 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use serde::de::{self, Deserializer, Unexpected, Visitor};
 
-use crate::cpus::CpuChoice;
-use crate::rt::{FIFO_MAX_PRIORITY, FIFO_MIN_PRIORITY, RtConfig};
-use crate::timing::{DAEMON_MAX_RATE_HZ, DAEMON_MIN_RATE_HZ};
+use pursuit_rt::cpus::CpuChoice;
+use pursuit_rt::rt::{FIFO_MAX_PRIORITY, FIFO_MIN_PRIORITY, RtConfig};
+
+/// Lowest control rate the daemon accepts, Hz.
+pub const DAEMON_MIN_RATE_HZ: f64 = 100.0;
+/// Highest control rate the daemon accepts, Hz.
+pub const DAEMON_MAX_RATE_HZ: f64 = 10_000.0;
 
 /// The file used when `--config` is not given, if it exists (relative to the current
 /// directory: start the daemon from the repository root).
@@ -137,7 +141,7 @@ impl Visitor<'_> for IntOrWord {
     }
 }
 
-/// `[rt]`: real-time setup of the control thread (see [`crate::rt`]).
+/// `[rt]`: real-time setup of the control thread (see [`pursuit_rt::rt`]).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RtSection {

@@ -24,18 +24,18 @@ use tracing::{info, warn};
 
 use crate::DaemonError;
 use crate::cleanup;
-use crate::clock::monotonic_ns;
 use crate::config::Settings;
 use crate::control::{ControlLogic, ControlLoop, ControlParams};
-use crate::cpus::{KeepAwake, Layout, allowed_cpus};
-use crate::handoff::handoff;
 use crate::planner::{PlannerSetup, run_planner_thread};
-use crate::rt::{self, RtReport};
 use crate::scenario::Algorithm;
 use crate::shared::{Shared, event_channel};
 use crate::stats::{Metric, StatsCollector, StatsConfig, StatsSummary, stats_channels};
 use crate::status::{StatusSetup, run_status_thread};
-use crate::timing::Periodic;
+use pursuit_rt::clock::monotonic_ns;
+use pursuit_rt::cpus::{KeepAwake, Layout, allowed_cpus};
+use pursuit_rt::handoff::handoff;
+use pursuit_rt::rt::{self, RtReport};
+use pursuit_rt::timing::Periodic;
 
 /// Name of the interval log written into the statistics directory.
 pub const INTERVAL_LOG_FILE: &str = "pursuitd.hlog";
@@ -90,7 +90,7 @@ fn control_thread(
     rt_config: rt::RtConfig,
     algorithm: Algorithm,
     logic_parts: (ControlParams, crate::shared::EventSink),
-    plans: crate::handoff::Reader<pursuit_core::pipeline::PlanOutcome>,
+    plans: pursuit_rt::handoff::Reader<pursuit_core::pipeline::PlanOutcome>,
     sink: crate::stats::TickSink,
     shared: Arc<Shared>,
 ) -> Result<(), DaemonError> {
@@ -105,9 +105,9 @@ fn control_thread(
     let _ = shared.rt.set(report);
     // From here on the control thread's small allocations (iceoryx2's per-send box)
     // come from the fixed pool, not malloc; set-up above used malloc.
-    crate::tick_pool::enable_for_current_thread();
+    pursuit_rt::tick_pool::enable_for_current_thread();
     control.run(&mut periodic);
-    crate::tick_pool::disable_for_current_thread();
+    pursuit_rt::tick_pool::disable_for_current_thread();
     control.send_final_hold();
     Ok(())
 }

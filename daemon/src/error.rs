@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use crate::config::ConfigError;
 use crate::scenario::ScenarioLoadError;
 use crate::stats::StatsError;
-use crate::timing::TimingError;
+use pursuit_rt::timing::TimingError;
 
 /// Why the daemon could not start or finish cleanly.
 #[derive(Debug, thiserror::Error)]

@@ -7,11 +7,11 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use clap::Parser;
+use pursuit_rt::tick_pool::{PoolAlloc, PoolStats};
 use pursuitd::cli::Args;
 use pursuitd::config::load_settings;
 use pursuitd::scenario::{Algorithm, load_scenario};
 use pursuitd::shared::Shared;
-use pursuitd::tick_pool::{PoolAlloc, PoolStats};
 
 /// The system allocator behind a small block pool that the control thread draws
 /// from, so a tick never calls malloc (iceoryx2 0.10 boxes a small `Rc` per send).

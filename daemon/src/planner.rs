@@ -21,11 +21,11 @@ use pursuit_interface::{
 };
 
 use crate::DaemonError;
-use crate::clock::monotonic_ns;
-use crate::handoff;
 use crate::scenario::{Algorithm, to_core_observation};
 use crate::shared::Shared;
 use crate::stats::{PlannerRecord, PlannerSink};
+use pursuit_rt::clock::monotonic_ns;
+use pursuit_rt::handoff;
 
 /// How often the planner thread looks for new messages.
 pub const PLANNER_POLL: Duration = Duration::from_millis(5);

@@ -12,7 +12,7 @@ use pursuit_interface::daemon_to_client::NO_OBSTACLE_ID;
 use pursuit_interface::reject::REJECT_COUNTER_SLOTS;
 use pursuit_interface::{Phase, RejectReason, Rejection, Topic};
 
-use crate::rt::RtReport;
+use pursuit_rt::rt::RtReport;
 
 /// Events the ring between control and status thread holds before it drops.
 pub const EVENT_RING_CAPACITY: usize = 256;

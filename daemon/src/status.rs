@@ -23,10 +23,10 @@ use pursuit_interface::{
 use tracing::{error, info, warn};
 
 use crate::DaemonError;
-use crate::clock::monotonic_ns;
-use crate::rt::RtReport;
 use crate::shared::{Event, Shared};
 use crate::stats::{Metric, StatsCollector, StatsSummary};
+use pursuit_rt::clock::monotonic_ns;
+use pursuit_rt::rt::RtReport;
 
 /// How often the status thread wakes to look for changes, requests and events.
 pub const STATUS_POLL: Duration = Duration::from_millis(5);
@@ -279,10 +279,10 @@ pub fn run_status_thread(mut s: StatusSetup) -> Result<StatsCollector, DaemonErr
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rt::RtConfig;
     use crate::stats::{StatsConfig, TickRecord, stats_channels};
     use pursuit_interface::daemon_to_client::{STATUS_PLANT_CONNECTED, STATUS_SCENE_CONNECTED};
     use pursuit_interface::{Phase, RejectReason};
+    use pursuit_rt::rt::RtConfig;
 
     #[test]
     fn status_carries_counters_flags_latencies_and_refused_rt_steps() {

@@ -5,11 +5,11 @@
 
 use std::hint::black_box;
 
-use pursuitd::alloc_count::{CountingAlloc, count_allocs};
-use pursuitd::clock::monotonic_ns;
-use pursuitd::handoff::handoff;
+use pursuit_rt::alloc_count::{CountingAlloc, count_allocs};
+use pursuit_rt::clock::monotonic_ns;
+use pursuit_rt::handoff::handoff;
+use pursuit_rt::timing::Periodic;
 use pursuitd::stats::{PlannerRecord, StatsConfig, TickRecord, stats_channels};
-use pursuitd::timing::Periodic;
 
 #[global_allocator]
 static A: CountingAlloc = CountingAlloc;

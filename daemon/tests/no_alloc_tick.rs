@@ -7,7 +7,7 @@
 //! Why a pool: the tick's own code allocates nothing, but iceoryx2 0.10's `Publisher`
 //! boxes a 48-byte `Rc` per loan (`send_copy` -> `loan_uninit` ->
 //! `SampleMutUninit::new` -> `ChunkMutSharedState::new`), freed again when the sample
-//! is sent. The daemon installs `pursuitd::tick_pool::PoolAlloc` as its global
+//! is sent. The daemon installs `pursuit_rt::tick_pool::PoolAlloc` as its global
 //! allocator and the control thread enables it, so that box comes from a fixed
 //! static pool instead of malloc.
 //!
@@ -31,15 +31,15 @@ use std::sync::Arc;
 
 use iceoryx2::prelude::*;
 use pursuit_interface::{JointCommand, JointState, Observation, open_node, publisher, subscriber};
-use pursuitd::alloc_count::{CountingAlloc, count_allocs};
-use pursuitd::clock::monotonic_ns;
+use pursuit_rt::alloc_count::{CountingAlloc, count_allocs};
+use pursuit_rt::clock::monotonic_ns;
+use pursuit_rt::handoff::handoff;
+use pursuit_rt::tick_pool::{BLOCKS, PoolAlloc, enabled_scope};
+use pursuit_rt::timing::Periodic;
 use pursuitd::control::{ControlLogic, ControlLoop, ControlParams, TICK_COMMAND};
-use pursuitd::handoff::handoff;
 use pursuitd::scenario::{Algorithm, load_scenario, to_core_observation};
 use pursuitd::shared::{Shared, event_channel};
 use pursuitd::stats::{Metric, StatsConfig, stats_channels};
-use pursuitd::tick_pool::{BLOCKS, PoolAlloc, enabled_scope};
-use pursuitd::timing::Periodic;
 
 use common::{TestPrefix, fig12_initial, joint_state, observation};
 

@@ -12,7 +12,7 @@ use pursuit_interface::daemon_to_client::STATUS_PLANT_CONNECTED;
 use pursuit_interface::{
     DaemonStatus, JointCommand, Phase, ValidationParams, open_node, subscriber,
 };
-use pursuitd::clock::monotonic_ns;
+use pursuit_rt::clock::monotonic_ns;
 
 use common::*;
 

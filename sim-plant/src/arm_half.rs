@@ -14,9 +14,9 @@ use std::sync::mpsc::Sender;
 
 use iceoryx2::prelude::{Config, ipc};
 use pursuit_interface::{Header, JointCommand, JointState, ServiceNames, transport};
-use pursuitd::clock::monotonic_ns;
-use pursuitd::rt::{RtConfig, RtReport};
-use pursuitd::timing::Periodic;
+use pursuit_rt::clock::monotonic_ns;
+use pursuit_rt::rt::{RtConfig, RtReport};
+use pursuit_rt::timing::Periodic;
 
 use crate::arm::{ArmCounters, ArmParams, ArmSim};
 use crate::run::{Ready, RunError};
@@ -86,7 +86,7 @@ impl ArmHalf {
                 return None;
             }
         };
-        let rt = pursuitd::rt::apply(&self.rt);
+        let rt = pursuit_rt::rt::apply(&self.rt);
         let _ = ready.send(Ok(Ready::Arm { rt: rt.clone() }));
 
         let pid = std::process::id();

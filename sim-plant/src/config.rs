@@ -138,7 +138,7 @@ pub struct RtSection {
     /// CPUs of the whole process (set before any thread starts): `"auto"` keeps off
     /// the CPU the daemon's control thread takes by default (the last one, when
     /// there are two or more), `"none"` or a list. Default `"auto"`.
-    pub process_cpus: pursuitd::cpus::CpuChoice,
+    pub process_cpus: pursuit_rt::cpus::CpuChoice,
     /// Timer slack of the arm thread, ns; 0 = leave the kernel's default (50 us).
     /// Default 1.
     pub timer_slack_ns: u64,
@@ -150,7 +150,7 @@ impl Default for RtSection {
             mlock: false,
             fifo_priority: None,
             cpus: None,
-            process_cpus: pursuitd::cpus::CpuChoice::Auto,
+            process_cpus: pursuit_rt::cpus::CpuChoice::Auto,
             timer_slack_ns: 1,
         }
     }
@@ -158,8 +158,8 @@ impl Default for RtSection {
 
 impl RtSection {
     /// The daemon library's form of it.
-    pub fn to_rt_config(&self) -> pursuitd::rt::RtConfig {
-        pursuitd::rt::RtConfig {
+    pub fn to_rt_config(&self) -> pursuit_rt::rt::RtConfig {
+        pursuit_rt::rt::RtConfig {
             mlock: self.mlock,
             fifo_priority: self.fifo_priority,
             cpus: self.cpus.clone(),
@@ -294,8 +294,8 @@ impl PlantConfig {
         }
         if let Some(p) = self.rt.fifo_priority {
             let (lo, hi) = (
-                pursuitd::rt::FIFO_MIN_PRIORITY,
-                pursuitd::rt::FIFO_MAX_PRIORITY,
+                pursuit_rt::rt::FIFO_MIN_PRIORITY,
+                pursuit_rt::rt::FIFO_MAX_PRIORITY,
             );
             if !(lo..=hi).contains(&p) {
                 return Err(("rt.fifo_priority", format!("{p} is outside [{lo}, {hi}]")));

@@ -18,8 +18,8 @@ use std::time::{Duration, Instant};
 use pursuit_core::arm::{ArmError, ArmModel};
 use pursuit_core::scenario::Scenario;
 use pursuit_interface::{PrefixError, ServiceNames, transport};
-use pursuitd::rt::RtReport;
-use pursuitd::timing::TimingError;
+use pursuit_rt::rt::RtReport;
+use pursuit_rt::timing::TimingError;
 
 use crate::arm::{ArmParams, ArmParamsError};
 use crate::arm_half::{ArmHalf, ArmReport};
@@ -185,7 +185,7 @@ pub fn run(opts: RunOptions, stop: &Arc<AtomicBool>) -> Result<RunReport, RunErr
     };
 
     // Before any thread: they inherit it.
-    match pursuitd::cpus::pin_peer_process(&cfg.rt.process_cpus) {
+    match pursuit_rt::cpus::pin_peer_process(&cfg.rt.process_cpus) {
         Ok(Some(cpus)) => tracing::info!("process pinned to CPUs {cpus:?} (rt.process_cpus)"),
         Ok(None) => {}
         Err(e) => tracing::warn!("rt.process_cpus: {e}; running unpinned"),

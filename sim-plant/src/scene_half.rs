@@ -20,8 +20,8 @@ use std::sync::mpsc::Sender;
 use iceoryx2::prelude::{Config, ipc};
 use pursuit_core::arm::ArmModel;
 use pursuit_interface::{GroundTruth, Header, JointState, Observation, ServiceNames, transport};
-use pursuitd::clock::monotonic_ns;
-use pursuitd::timing::Periodic;
+use pursuit_rt::clock::monotonic_ns;
+use pursuit_rt::timing::Periodic;
 
 use crate::evaluate::{EvalSummary, Evaluator};
 use crate::run::{Ready, RunError};

@@ -15,7 +15,7 @@ use pursuit_interface::scene_to_client::EVAL_ARM_KNOWN;
 use pursuit_interface::{
     GroundTruth, Header, JointCommand, JointState, Observation, ValidationParams, transport,
 };
-use pursuitd::clock::monotonic_ns;
+use pursuit_rt::clock::monotonic_ns;
 
 const MS: u64 = 1_000_000;
 

@@ -181,7 +181,7 @@ pub fn poll<T>(timeout: Duration, mut f: impl FnMut() -> Option<T>) -> Option<T>
 use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex};
 
-pub use pursuitd::clock::monotonic_ns;
+pub use pursuit_rt::clock::monotonic_ns;
 
 /// The iceoryx2 service type every process uses.
 pub type Ipc = iceoryx2::prelude::ipc::Service;

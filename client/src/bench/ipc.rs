@@ -29,9 +29,9 @@ use anyhow::{Context, Result, bail};
 use hdrhistogram::Histogram;
 use pursuit_interface::ServiceNames;
 use pursuit_interface::transport;
-use pursuitd::clock::monotonic_ns;
-use pursuitd::rt::{self, RtConfig};
-use pursuitd::timing::{Periodic, sleep_until};
+use pursuit_rt::clock::monotonic_ns;
+use pursuit_rt::rt::{self, RtConfig};
+use pursuit_rt::timing::{Periodic, sleep_until};
 
 use super::link::{self, Pinger, STOP, Transport};
 use super::stats;

@@ -27,7 +27,7 @@ use pursuit_interface::daemon_to_plant::JOINT_COMMAND_SIZE;
 use pursuit_interface::plant_to_daemon::JOINT_STATE_SIZE;
 use pursuit_interface::transport::{self, LatestPublisher, LatestSubscriber};
 use pursuit_interface::{Header, JointCommand, JointState, Message, ServiceNames};
-use pursuitd::clock::monotonic_ns;
+use pursuit_rt::clock::monotonic_ns;
 
 use super::wire;
 

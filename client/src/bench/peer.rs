@@ -16,9 +16,9 @@ use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
 use pursuit_interface::ServiceNames;
-use pursuitd::clock::monotonic_ns;
-use pursuitd::rt::RtConfig;
-use pursuitd::timing::sleep_until;
+use pursuit_rt::clock::monotonic_ns;
+use pursuit_rt::rt::RtConfig;
+use pursuit_rt::timing::sleep_until;
 
 use super::link::{self, Echoer, Polled, Transport};
 
@@ -55,7 +55,7 @@ pub struct PeerArgs {
 /// Runs the peer until stopped.
 pub fn execute(args: &PeerArgs) -> Result<()> {
     // Where refused, it runs on without (the sender's report shows the machine's).
-    let _ = pursuitd::rt::apply(&RtConfig {
+    let _ = pursuit_rt::rt::apply(&RtConfig {
         mlock: false,
         fifo_priority: Some(PEER_FIFO_PRIORITY),
         cpus: args.cpu.map(|c| vec![c]),

@@ -13,7 +13,7 @@ use hdrhistogram::Histogram;
 use pursuit_core::arm::{ArmModel, joints_from};
 use pursuit_core::pipeline::{Observation, PipelineParams, ScenePlanner};
 use pursuit_core::types::*;
-use pursuitd::clock::monotonic_ns;
+use pursuit_rt::clock::monotonic_ns;
 
 use super::stats::{self, Summary};
 

@@ -8,7 +8,7 @@
 //! daemon's own `summary.json` (its `--stats-dir`).
 //!
 //! A missed deadline is a whole control period the daemon's loop skipped because it
-//! woke a period late or more ([`pursuitd::timing::Periodic`]); the deadlines of a
+//! woke a period late or more ([`pursuit_rt::timing::Periodic`]); the deadlines of a
 //! run are therefore `ticks + missed`, and `missed_pct = 100 missed / (ticks +
 //! missed)`. `max_hz` is the highest rate with at most [`MAX_MISSED_PCT`] % missed
 //! (0 when none qualifies).

@@ -16,7 +16,7 @@ use hdrhistogram::Histogram;
 use pursuit_core::arm::{ArmModel, JointLimits, joints_from};
 use pursuit_core::tracker::{Goal, Tracker, TrackerParams};
 use pursuit_core::types::*;
-use pursuitd::clock::monotonic_ns;
+use pursuit_rt::clock::monotonic_ns;
 
 use super::naive::NaiveTracker;
 use super::stats::{self, Summary};

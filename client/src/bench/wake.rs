@@ -1,8 +1,8 @@
 //! `wake`: wake-up lateness at 1 kHz of a loop timed exactly like the daemon's
-//! control loop ([`pursuitd::timing::Periodic`] on absolute deadlines, the daemon's
-//! real-time settings [`RtConfig::default`] applied with [`pursuitd::rt::apply`],
+//! control loop ([`pursuit_rt::timing::Periodic`] on absolute deadlines, the daemon's
+//! real-time settings [`RtConfig::default`] applied with [`pursuit_rt::rt::apply`],
 //! and a real tick's work, [`super::tick::TickScene`] at 4 obstacles, after each
-//! wake-up), against the machine's floor: [`pursuitd::timing::floor_loop`], the
+//! wake-up), against the machine's floor: [`pursuit_rt::timing::floor_loop`], the
 //! bare deadline-sleep loop cyclictest measures, under the same settings.
 //!
 //! The two run one after the other, never at once, each on a fresh thread that
@@ -14,8 +14,8 @@ use std::time::Duration;
 
 use anyhow::{Context, Result};
 use hdrhistogram::Histogram;
-use pursuitd::rt::{self, RtConfig, RtReport};
-use pursuitd::timing::{Periodic, floor_loop};
+use pursuit_rt::rt::{self, RtConfig, RtReport};
+use pursuit_rt::timing::{Periodic, floor_loop};
 
 use super::stats;
 use super::tick::{DT, TickScene};
@@ -75,7 +75,7 @@ fn daemon_like_loop(duration: Duration, h: &mut Histogram<u64>) -> Result<u64> {
     let mut scene = TickScene::new(4);
     let mut tracker = TickScene::tracker();
     let mut p = Periodic::new(RATE_HZ).context("1 kHz periodic")?;
-    let start = pursuitd::clock::monotonic_ns();
+    let start = pursuit_rt::clock::monotonic_ns();
     let end = start + u64::try_from(duration.as_nanos()).unwrap_or(u64::MAX / 2);
     p.start_at(start + p.period_ns());
     let mut missed = 0;

@@ -30,11 +30,11 @@ use pursuit_interface::{
     ServiceNames, publisher, subscriber,
 };
 
-use crate::clock::monotonic_ns;
-use crate::handoff;
 use crate::shared::Shared;
 use crate::stats::{TickRecord, TickSink};
-use crate::timing::{Periodic, Wake};
+use pursuit_rt::clock::monotonic_ns;
+use pursuit_rt::handoff;
+use pursuit_rt::timing::{Periodic, Wake};
 
 /// The control thread's state: ports, logic, sinks. Build it on the thread that
 /// runs it (iceoryx2 ports are `!Send`).

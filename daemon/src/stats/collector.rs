@@ -8,7 +8,7 @@ use hdrhistogram::Histogram;
 
 use super::record::{FLAG_BITS, Metric, PlannerRecord, TickRecord};
 use super::{HIST_HIGH_NS, HIST_LOW_NS, HIST_SIGFIG, StatsError};
-use crate::clock::monotonic_ns;
+use pursuit_rt::clock::monotonic_ns;
 
 /// One metric's distribution, ns. All zero when `count == 0`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

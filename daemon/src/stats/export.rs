@@ -30,7 +30,7 @@ use hdrhistogram::serialization::interval_log::{
 use super::StatsError;
 use super::collector::StatsCollector;
 use super::record::Metric;
-use crate::clock::monotonic_ns;
+use pursuit_rt::clock::monotonic_ns;
 
 /// Ticks per half distance in the percentile tables (HdrHistogram's default).
 pub const PERCENTILE_TICKS_PER_HALF_DISTANCE: u32 = 5;

@@ -17,7 +17,7 @@ use pursuit_interface::{
     Header, JointCommand, JointState, Observation, ServiceNames, iceoryx2_config, open_node,
     publisher, subscriber, transport,
 };
-use pursuitd::clock::monotonic_ns;
+use pursuit_rt::clock::monotonic_ns;
 
 /// Joint limits the fake plant reports.
 pub const JOINT_MIN: f64 = -2.9;

@@ -5,7 +5,7 @@
 //! thread) do not pollute the count:
 //!
 //! ```
-//! use pursuitd::alloc_count::{CountingAlloc, count_allocs};
+//! use pursuit_rt::alloc_count::{CountingAlloc, count_allocs};
 //! #[global_allocator]
 //! static A: CountingAlloc = CountingAlloc;
 //!

@@ -8,7 +8,7 @@
 //! control thread never calls into the system allocator (malloc) during a tick:
 //!
 //! ```
-//! use pursuitd::tick_pool::{PoolAlloc, enable_for_current_thread};
+//! use pursuit_rt::tick_pool::{PoolAlloc, enable_for_current_thread};
 //! #[global_allocator]
 //! static ALLOC: PoolAlloc<std::alloc::System> = PoolAlloc::new(std::alloc::System);
 //!

@@ -20,10 +20,6 @@ use crate::clock::{NS_PER_S, monotonic_ns, ns_to_timespec};
 pub const MIN_RATE_HZ: f64 = 1.0;
 /// Highest rate [`Periodic::new`] accepts, Hz (benches).
 pub const MAX_RATE_HZ: f64 = 100_000.0;
-/// Lowest control rate the daemon accepts, Hz.
-pub const DAEMON_MIN_RATE_HZ: f64 = 100.0;
-/// Highest control rate the daemon accepts, Hz.
-pub const DAEMON_MAX_RATE_HZ: f64 = 10_000.0;
 
 /// Errors of the timing module.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
@@ -51,12 +47,6 @@ pub fn period_ns_for(rate_hz: f64, min_hz: f64, max_hz: f64) -> Result<u64, Timi
     }
     // rate <= 1e5 Hz and >= 1 Hz: the period is 1e4..=1e9 ns, exact enough in f64.
     Ok((NS_PER_S as f64 / rate_hz).round() as u64)
-}
-
-/// Checks a configured control rate against the daemon's range
-/// ([`DAEMON_MIN_RATE_HZ`]..=[`DAEMON_MAX_RATE_HZ`]).
-pub fn check_daemon_rate(rate_hz: f64) -> Result<u64, TimingError> {
-    period_ns_for(rate_hz, DAEMON_MIN_RATE_HZ, DAEMON_MAX_RATE_HZ)
 }
 
 /// What one [`Periodic::wait`] saw.
@@ -112,8 +102,8 @@ pub struct Periodic {
 }
 
 impl Periodic {
-    /// A sleeper at `rate_hz` ([`MIN_RATE_HZ`]..=[`MAX_RATE_HZ`]; the daemon further
-    /// restricts itself with [`check_daemon_rate`]). The first [`wait`](Self::wait)
+    /// A sleeper at `rate_hz` ([`MIN_RATE_HZ`]..=[`MAX_RATE_HZ`]; each process
+    /// checks its own narrower range in its config). The first [`wait`](Self::wait)
     /// anchors the grid at its call time plus one period, unless
     /// [`start_at`](Self::start_at) anchored it before.
     pub fn new(rate_hz: f64) -> Result<Self, TimingError> {
@@ -231,11 +221,8 @@ mod tests {
             10_000
         );
         assert_eq!(Periodic::new(1000.0).expect("1 kHz").period_ns(), 1_000_000);
-        assert!(check_daemon_rate(50.0).is_err());
-        assert!(check_daemon_rate(20_000.0).is_err());
-        assert_eq!(check_daemon_rate(1000.0), Ok(1_000_000));
-        let msg = check_daemon_rate(50.0).expect_err("50 Hz").to_string();
-        assert!(msg.contains("50"), "{msg}");
+        let msg = Periodic::new(0.5).expect_err("0.5 Hz").to_string();
+        assert!(msg.contains("0.5"), "{msg}");
     }
 
     #[test]

@@ -47,7 +47,7 @@ fn grasps(tag: &str, scenario: &str, plant_config: Option<&str>) -> serde_json::
     assert!(status.success(), "pursuit run --attach failed: {stderr}");
     let v: serde_json::Value =
         serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("run --json: {e}: {stdout}"));
-    let s = pursuit_client::scenarios::load(scenario).expect("scenario");
+    let s = pursuit_client::scenarios::load(scenario, &[]).expect("scenario");
     assert_eq!(v["grasped"], true, "{scenario}: not grasped: {v}");
     let t = v["t_grasp_s"].as_f64().expect("t_grasp_s");
     assert!(
@@ -71,7 +71,7 @@ fn grasps(tag: &str, scenario: &str, plant_config: Option<&str>) -> serde_json::
 
 #[test]
 fn eight_joint_arm_grasps() {
-    let s = pursuit_client::scenarios::load("arm8").expect("arm8");
+    let s = pursuit_client::scenarios::load("arm8", &[]).expect("arm8");
     assert_eq!(s.arm.lengths_mm.len(), 8, "arm8 has 8 joints");
     grasps("arm8", "arm8", None);
 }

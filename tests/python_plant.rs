@@ -118,7 +118,7 @@ fn daemon_grasps_in_fig12_with_the_python_plant() {
     assert_eq!(v["grasped"], true, "not grasped with plant.py: {v}");
     assert_eq!(v["collisions"].as_u64(), Some(0), "{v}");
     let t = v["t_grasp_s"].as_f64().expect("t_grasp_s");
-    let s = pursuit_client::scenarios::load("fig12").expect("fig12");
+    let s = pursuit_client::scenarios::load("fig12", &[]).expect("fig12");
     assert!(t <= s.duration_s, "grasp at {t} s");
     // sim-plant ran without its arm: the joint states came from plant.py.
     let log = std::fs::read_to_string(dir.join("plant.log")).unwrap_or_default();

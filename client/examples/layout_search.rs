@@ -18,13 +18,13 @@ fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let trials: usize = args.get(1).map_or(Ok(200), |s| s.parse())?;
     let seed: u64 = args.get(2).map_or(Ok(1), |s| s.parse())?;
-    let base = pursuit_client::scenarios::load("fig12")?;
+    let base = pursuit_client::scenarios::load("fig12", &[])?;
     let mut rng = Noise::new(seed);
     let mut u = move |lo: f64, hi: f64| {
         lo + (hi - lo) * (0.5 + 0.5 * (rng.gaussian(1.0) / 3.0).clamp(-1.0, 1.0))
     };
     if let Ok(name) = std::env::var("SCENARIO") {
-        let s = pursuit_client::scenarios::load(&name)?;
+        let s = pursuit_client::scenarios::load(&name, &[])?;
         for prediction in [true, false] {
             let mut cfg = s.sim_config(0.001)?;
             cfg.pipeline.prediction = prediction;

@@ -3,6 +3,7 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use pursuit_client::{bench, check_plant, predict_cmd, reproduce, run, status, stop};
+use pursuit_rt::errors::chain_text;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -54,7 +55,7 @@ fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("pursuit: error: {e:#}");
+            eprintln!("pursuit: error: {}", chain_text(e.as_ref()));
             ExitCode::FAILURE
         }
     }

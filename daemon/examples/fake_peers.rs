@@ -30,7 +30,7 @@ fn main() -> anyhow::Result<()> {
     let obs_pub = publisher::<_, Observation>(&node, &names)?;
     let cmd_sub = subscriber::<_, JointCommand>(&node, &names)?;
     let status_sub = subscriber::<_, DaemonStatus>(&node, &names)?;
-    let scenario = pursuitd::scenario::load_scenario("fig12")?;
+    let scenario = pursuitd::scenario::load_scenario("fig12", &[])?;
     let scene = scenario.scene();
     let mut q = [0.0; 12];
     q[..6].copy_from_slice(&scenario.arm.initial_rad);

@@ -24,14 +24,12 @@
 //! `SCHED_IDLE` spinner on the control thread's CPUs (only when they are pinned);
 //! see [`pursuit_rt::cpus`] for why.
 
-use std::fmt;
 use std::path::{Path, PathBuf};
 
-use serde::Deserialize;
-use serde::de::{self, Deserializer, Unexpected, Visitor};
-
+use pursuit_rt::config::{RtSection, RtSettings, TomlError};
 use pursuit_rt::cpus::CpuChoice;
-use pursuit_rt::rt::{FIFO_MAX_PRIORITY, FIFO_MIN_PRIORITY, RtConfig};
+use pursuit_rt::rt::RtConfig;
+use serde::Deserialize;
 
 /// Lowest control rate the daemon accepts, Hz.
 pub const DAEMON_MIN_RATE_HZ: f64 = 100.0;
@@ -81,100 +79,6 @@ pub enum ConfigError {
     },
 }
 
-/// `rt.fifo_priority`: a `SCHED_FIFO` priority or `"none"` (stay `SCHED_OTHER`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct FifoSetting(pub Option<i64>);
-
-impl<'de> Deserialize<'de> for FifoSetting {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        d.deserialize_any(IntOrWord {
-            word: "none",
-            expecting: "an integer priority 1..=99 or \"none\"",
-        })
-        .map(FifoSetting)
-    }
-}
-
-/// `rt.timer_slack_ns`: a slack in ns or `"default"` (leave the kernel's 50 us).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct SlackSetting(pub Option<i64>);
-
-impl<'de> Deserialize<'de> for SlackSetting {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        d.deserialize_any(IntOrWord {
-            word: "default",
-            expecting: "an integer number of ns 1..=10000000 or \"default\"",
-        })
-        .map(SlackSetting)
-    }
-}
-
-/// Accepts an integer (`Some`) or one fixed word (`None`).
-struct IntOrWord {
-    word: &'static str,
-    expecting: &'static str,
-}
-
-impl Visitor<'_> for IntOrWord {
-    type Value = Option<i64>;
-
-    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.expecting)
-    }
-
-    fn visit_i64<E: de::Error>(self, v: i64) -> Result<Self::Value, E> {
-        Ok(Some(v))
-    }
-
-    fn visit_u64<E: de::Error>(self, v: u64) -> Result<Self::Value, E> {
-        i64::try_from(v)
-            .map(Some)
-            .map_err(|_| E::invalid_value(Unexpected::Unsigned(v), &self))
-    }
-
-    fn visit_str<E: de::Error>(self, v: &str) -> Result<Self::Value, E> {
-        if v == self.word {
-            Ok(None)
-        } else {
-            Err(E::invalid_value(Unexpected::Str(v), &self))
-        }
-    }
-}
-
-/// `[rt]`: real-time setup of the control thread (see [`pursuit_rt::rt`]).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RtSection {
-    /// Lock all memory (`mlockall`). Default true.
-    pub mlock: bool,
-    /// `SCHED_FIFO` priority of the control thread, 1..=99, or `"none"`. Default 80.
-    pub fifo_priority: FifoSetting,
-    /// CPUs of the control thread: `"auto"` (the last allowed CPU when there are
-    /// two or more), `"none"` or a list. Default `"auto"`.
-    pub cpus: CpuChoice,
-    /// CPUs of every other daemon thread: `"auto"` (those the control thread does
-    /// not use), `"none"` or a list. Default `"auto"`.
-    pub process_cpus: CpuChoice,
-    /// A `SCHED_IDLE` spinner keeps the control thread's CPUs from idling (only when
-    /// the control thread is pinned). Default true.
-    pub keep_awake: bool,
-    /// Timer slack of the control thread, ns, or `"default"`. Default 1.
-    pub timer_slack_ns: SlackSetting,
-}
-
-impl Default for RtSection {
-    fn default() -> Self {
-        Self {
-            mlock: true,
-            fifo_priority: FifoSetting(Some(80)),
-            cpus: CpuChoice::Auto,
-            process_cpus: CpuChoice::Auto,
-            keep_awake: true,
-            timer_slack_ns: SlackSetting(Some(1)),
-        }
-    }
-}
-
 /// The file as written (every key optional; defaults below).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -194,7 +98,8 @@ pub struct DaemonConfig {
     /// Observation-staleness budget: no object observation for this long and the arm
     /// holds, ms. Default 200.
     pub observation_stale_ms: f64,
-    /// Real-time setup.
+    /// `[rt]`: real-time setup of the control thread, as written (missing keys take
+    /// [`RtSettings::daemon`]).
     pub rt: RtSection,
     /// Directory for the statistics files written on exit; absent: none written.
     pub stats_dir: Option<PathBuf>,
@@ -274,49 +179,20 @@ fn ms_to_ns(ms: f64) -> u64 {
     (ms * 1e6).round() as u64
 }
 
-/// The line/column-free key a TOML error points at: the key on the line of `offset`
-/// (text before `=`), prefixed by the table header above it.
-fn key_at(text: &str, offset: usize) -> Option<String> {
-    let offset = offset.min(text.len());
-    let line_start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
-    let line_end = text[offset..].find('\n').map_or(text.len(), |i| offset + i);
-    let line = &text[line_start..line_end];
-    let key = line.split('=').next()?.trim().trim_matches('"');
-    let mut table = None;
-    for l in text[..line_start].lines().rev() {
-        let l = l.trim();
-        if l.starts_with('[') && !l.starts_with("[[") {
-            table = l
-                .trim_start_matches('[')
-                .split(']')
-                .next()
-                .map(|s| s.trim().to_owned());
-            break;
-        }
-    }
-    if key.is_empty() || key.starts_with('[') {
-        return table;
-    }
-    Some(match table {
-        Some(t) => format!("{t}.{key}"),
-        None => key.to_owned(),
-    })
-}
-
 impl DaemonConfig {
     /// Parses `text` (the content of `path`, used in messages).
     pub fn from_toml(text: &str, path: &Path) -> Result<Self, ConfigError> {
         toml::from_str(text).map_err(|e| {
-            let reason = e.message().trim().to_owned();
-            match e.span().and_then(|s| key_at(text, s.start)) {
+            let located = TomlError::of(text, &e);
+            match located.key {
                 Some(key) => ConfigError::Key {
                     path: path.to_path_buf(),
                     key,
-                    reason,
+                    reason: located.message,
                 },
                 None => ConfigError::Syntax {
                     path: path.to_path_buf(),
-                    reason: e.to_string(),
+                    reason: located.full,
                 },
             }
         })
@@ -378,37 +254,14 @@ impl DaemonConfig {
             .map_err(|r| key("plant_timeout_ms", r))?;
         let observation_stale_ms = range(self.observation_stale_ms, 10.0, 60_000.0, "ms")
             .map_err(|r| key("observation_stale_ms", r))?;
-        let fifo_priority = match self.rt.fifo_priority.0 {
-            None => None,
-            Some(p)
-                if (i64::from(FIFO_MIN_PRIORITY)..=i64::from(FIFO_MAX_PRIORITY)).contains(&p) =>
-            {
-                Some(p as i32)
-            }
-            Some(p) => {
-                return Err(key(
-                    "rt.fifo_priority",
-                    format!(
-                        "{p} is outside {FIFO_MIN_PRIORITY}..={FIFO_MAX_PRIORITY} (or use \"none\")"
-                    ),
-                ));
-            }
-        };
-        self.rt.cpus.check().map_err(|r| key("rt.cpus", r))?;
-        self.rt
-            .process_cpus
-            .check()
-            .map_err(|r| key("rt.process_cpus", r))?;
-        let timer_slack_ns = match self.rt.timer_slack_ns.0 {
-            None => None,
-            Some(ns) if (1..=10_000_000).contains(&ns) => Some(ns as u64),
-            Some(ns) => {
-                return Err(key(
-                    "rt.timer_slack_ns",
-                    format!("{ns} ns is outside 1..=10000000 ns (or use \"default\")"),
-                ));
-            }
-        };
+        let rt = self
+            .rt
+            .resolve(RtSettings::daemon())
+            .map_err(|e| ConfigError::Key {
+                path: path.clone(),
+                key: e.key,
+                reason: e.reason,
+            })?;
         Ok(Settings {
             source: source.map(Path::to_path_buf),
             prefix,
@@ -417,15 +270,10 @@ impl DaemonConfig {
             status_rate_hz,
             plant_timeout_ns: ms_to_ns(plant_timeout_ms),
             observation_stale_ns: ms_to_ns(observation_stale_ms),
-            rt: RtConfig {
-                mlock: self.rt.mlock,
-                fifo_priority,
-                cpus: None,
-                timer_slack_ns,
-            },
-            cpus: self.rt.cpus.clone(),
-            process_cpus: self.rt.process_cpus.clone(),
-            keep_awake: self.rt.keep_awake,
+            rt: rt.thread_config(None),
+            cpus: rt.cpus.clone(),
+            process_cpus: rt.process_cpus.clone(),
+            keep_awake: rt.keep_awake,
             stats_dir: over.stats_dir.clone().or_else(|| self.stats_dir.clone()),
             iceoryx2_config: self.iceoryx2_config.clone(),
         })
@@ -435,12 +283,7 @@ impl DaemonConfig {
 /// Loads the settings: `explicit` (an error if it cannot be read), else
 /// [`DEFAULT_CONFIG_PATH`] if it exists, else the defaults; then applies `over`.
 pub fn load_settings(explicit: Option<&Path>, over: &Overrides) -> Result<Settings, ConfigError> {
-    let default = Path::new(DEFAULT_CONFIG_PATH);
-    let path = match explicit {
-        Some(p) => Some(p),
-        None if default.is_file() => Some(default),
-        None => None,
-    };
+    let path = pursuit_rt::source::config_file(explicit, Path::new(DEFAULT_CONFIG_PATH));
     let cfg = match path {
         Some(p) => DaemonConfig::load(p)?,
         None => DaemonConfig::default(),

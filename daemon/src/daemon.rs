@@ -32,7 +32,7 @@ use crate::shared::{Shared, event_channel};
 use crate::stats::{Metric, StatsCollector, StatsConfig, StatsSummary, stats_channels};
 use crate::status::{StatusSetup, run_status_thread};
 use pursuit_rt::clock::monotonic_ns;
-use pursuit_rt::cpus::{KeepAwake, Layout, allowed_cpus};
+use pursuit_rt::cpus::{ProcessLayout, Role};
 use pursuit_rt::handoff::handoff;
 use pursuit_rt::rt::{self, RtReport};
 use pursuit_rt::timing::Periodic;
@@ -125,32 +125,13 @@ pub fn run(
     let started_ns = monotonic_ns();
     // CPU layout first: every thread spawned below inherits the main thread's
     // affinity; the control thread then pins itself to its own CPUs.
-    let layout = Layout::daemon(&settings.cpus, &settings.process_cpus, &allowed_cpus());
-    if let Some(cpus) = &layout.others {
-        match rt::pin_to_cpus(cpus) {
-            Ok(()) => info!("threads other than the control thread pinned to CPUs {cpus:?}"),
-            Err(e) => warn!("rt.process_cpus: {e}; the other threads run unpinned"),
-        }
-    }
-    let mut rt_config = settings.rt.clone();
-    rt_config.cpus = layout.rt_thread.clone();
-    let keep_awake = match (&layout.rt_thread, settings.keep_awake) {
-        (Some(cpus), true) => match KeepAwake::start(cpus) {
-            Ok(k) => {
-                info!("keep-awake: SCHED_IDLE spinner on CPUs {cpus:?}");
-                Some(k)
-            }
-            Err(e) => {
-                warn!("rt.keep_awake: {e}; the control CPU may idle between ticks");
-                None
-            }
-        },
-        (None, true) => {
-            info!("keep-awake off: the control thread is not pinned");
-            None
-        }
-        (_, false) => None,
-    };
+    let layout = ProcessLayout::start(
+        Role::Owner,
+        &settings.cpus,
+        &settings.process_cpus,
+        settings.keep_awake,
+    );
+    let rt_config = layout.pin(&settings.rt);
     let c = cleanup::startup_cleanup(&iox)?;
     if c.cleaned > 0 || c.failed > 0 {
         info!(
@@ -265,7 +246,7 @@ pub fn run(
     info!("stopping");
     shared.request_stop();
     let control_result = join("control", control);
-    drop(keep_awake);
+    drop(layout);
     let planner_result = join("planner", planner);
     let collector = join("status", status)?;
     control_result?;

@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use clap::Parser;
+use pursuit_rt::errors::chain_text;
 use pursuit_rt::tick_pool::{PoolAlloc, PoolStats};
 use pursuitd::cli::Args;
 use pursuitd::config::load_settings;
@@ -34,17 +35,7 @@ fn main() -> ExitCode {
         Err(e) => {
             // Our errors already carry their cause in the text; add only causes
             // (anyhow contexts) not yet said.
-            let mut msg = String::new();
-            for cause in e.chain() {
-                let c = cause.to_string();
-                if !msg.contains(&c) {
-                    if !msg.is_empty() {
-                        msg.push_str(": ");
-                    }
-                    msg.push_str(&c);
-                }
-            }
-            eprintln!("pursuitd: error: {msg}");
+            eprintln!("pursuitd: error: {}", chain_text(e.as_ref()));
             ExitCode::FAILURE
         }
     }
@@ -82,7 +73,7 @@ fn run() -> anyhow::Result<()> {
     let args = Args::parse();
     let settings = load_settings(args.config.as_deref(), &args.overrides())?;
     let duration = args.duration()?;
-    let scenario = load_scenario(&args.scenario)?;
+    let scenario = load_scenario(&args.scenario, &[])?;
     let algorithm = Algorithm::from_scenario(&scenario, 1.0 / settings.rate_hz)?;
     let shared = Arc::new(Shared::default());
     let on_signal = shared.clone();

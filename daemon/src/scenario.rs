@@ -3,8 +3,6 @@
 //! The daemon ignores the scene part (object, obstacles, sensor): it gets those
 //! from observations.
 
-use std::path::{Path, PathBuf};
-
 use pursuit_core::arm::{ArmModel, JointLimits};
 use pursuit_core::pipeline::{
     Guidance, Observation as CoreObservation, PipelineParams, ScenePlanner,
@@ -12,30 +10,19 @@ use pursuit_core::pipeline::{
 use pursuit_core::predict::PredictError;
 use pursuit_core::scenario::{Scenario, ScenarioError, builtin};
 use pursuit_core::{MAX_OBSTACLES, Obstacle, Point, Pose};
+use pursuit_rt::source::{Override, SourceError, load_named};
 
 /// Why a scenario could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioLoadError {
-    /// Neither a built-in name nor an existing file.
-    #[error("scenario {given:?}: no built-in scenario of that name ({known}) and no such file")]
-    NotFound {
-        /// What was given.
-        given: String,
-        /// The built-in names, comma-separated.
-        known: String,
-    },
-    /// The file could not be read.
-    #[error("scenario file {}: cannot read it: {source}", path.display())]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
+    /// Not found, unreadable, or refused by the parser (the loader every process
+    /// shares, [`pursuit_rt::source::load_named`]).
+    #[error(transparent)]
+    Load(#[from] SourceError<ScenarioError>),
     /// The scenario was refused (parse error, unknown key, value out of range).
     #[error("scenario {origin}: {source}")]
     Invalid {
-        /// `built-in fig12` or `file PATH`.
+        /// The scenario's name.
         origin: String,
         /// The scenario's error.
         source: ScenarioError,
@@ -50,29 +37,15 @@ pub enum ScenarioLoadError {
     },
 }
 
-/// Loads a built-in scenario by name, or a scenario file by path.
-pub fn load_scenario(name_or_path: &str) -> Result<Scenario, ScenarioLoadError> {
-    if let Some(text) = builtin::text(name_or_path) {
-        return Scenario::from_toml(text).map_err(|source| ScenarioLoadError::Invalid {
-            origin: format!("built-in {name_or_path}"),
-            source,
-        });
-    }
-    let path = Path::new(name_or_path);
-    if !path.is_file() {
-        return Err(ScenarioLoadError::NotFound {
-            given: name_or_path.to_owned(),
-            known: builtin::names().collect::<Vec<_>>().join(", "),
-        });
-    }
-    let text = std::fs::read_to_string(path).map_err(|source| ScenarioLoadError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    Scenario::from_toml(&text).map_err(|source| ScenarioLoadError::Invalid {
-        origin: format!("file {}", path.display()),
-        source,
-    })
+/// Loads a built-in scenario by name, or a scenario file by path, with `overrides`.
+pub fn load_scenario(name: &str, overrides: &[Override]) -> Result<Scenario, ScenarioLoadError> {
+    Ok(load_named(
+        "scenario",
+        name,
+        builtin::BUILTIN,
+        overrides,
+        Scenario::from_toml,
+    )?)
 }
 
 /// What the daemon takes from a scenario.
@@ -184,11 +157,11 @@ mod tests {
 
     #[test]
     fn builtin_default_loads_and_unknown_names_list_the_builtins() {
-        let s = load_scenario(builtin::DEFAULT).expect("fig12");
+        let s = load_scenario(builtin::DEFAULT, &[]).expect("fig12");
         let a = Algorithm::from_scenario(&s, 0.001).expect("algorithm");
         assert_eq!(a.joints(), 6);
         assert!(a.pipeline.prediction);
-        let e = load_scenario("no-such-scenario").expect_err("unknown");
+        let e = load_scenario("no-such-scenario", &[]).expect_err("unknown");
         assert!(e.to_string().contains("fig12"), "{e}");
     }
 }

@@ -57,7 +57,7 @@ const TOTAL: usize = WARMUP + COUNTED + UNPOOLED;
 #[test]
 fn control_tick_allocates_nothing() {
     let p = TestPrefix::new(1);
-    let mut scenario = load_scenario("fig12").expect("fig12");
+    let mut scenario = load_scenario("fig12", &[]).expect("fig12");
     scenario.planner.observe_s = 0.5;
     let alg = Algorithm::from_scenario(&scenario, 0.001).expect("algorithm");
     let scene = scenario.scene();

@@ -29,7 +29,8 @@ use std::thread::JoinHandle;
 use serde::Deserialize;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 
-use crate::rt::{self, RtError};
+use crate::config::RtSettings;
+use crate::rt::{self, RtConfig, RtError};
 
 /// Largest CPU number accepted in a CPU list (the size of a Linux CPU set).
 pub const MAX_CPU: usize = 1023;
@@ -149,6 +150,39 @@ impl Layout {
     }
 }
 
+/// Which side of the CPU layout a process is on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// The daemon: its control thread takes the reserved CPU ([`Layout::daemon`]).
+    Owner,
+    /// A plant or the client: keeps off the reserved CPU ([`Layout::peer_process`]);
+    /// its own real-time thread is pinned only to an explicit list (`"auto"` leaves
+    /// it on the process's CPUs).
+    Peer,
+}
+
+impl Layout {
+    /// Resolves a process's `[rt] cpus` (its real-time thread) and `process_cpus`
+    /// (every other thread) on `allowed`, for its `role`.
+    pub fn resolve(
+        role: Role,
+        rt_thread: &CpuChoice,
+        others: &CpuChoice,
+        allowed: &[usize],
+    ) -> Self {
+        match role {
+            Role::Owner => Self::daemon(rt_thread, others, allowed),
+            Role::Peer => Self {
+                rt_thread: match rt_thread {
+                    CpuChoice::List(l) => Some(l.clone()),
+                    CpuChoice::Auto | CpuChoice::None => None,
+                },
+                others: Self::peer_process(others, allowed),
+            },
+        }
+    }
+}
+
 /// The CPUs the calling thread may use now (empty if that cannot be read: then
 /// `auto` pins nothing).
 pub fn allowed_cpus() -> Vec<usize> {
@@ -162,6 +196,75 @@ pub fn pin_peer_process(choice: &CpuChoice) -> Result<Option<Vec<usize>>, RtErro
     match Layout::peer_process(choice, &allowed_cpus()) {
         Some(cpus) => rt::pin_to_cpus(&cpus).map(|()| Some(cpus)),
         None => Ok(None),
+    }
+}
+
+/// A process's CPU layout in force: set up once at start-up, on the main thread,
+/// before any other thread is spawned (threads inherit their creator's affinity).
+#[derive(Debug)]
+pub struct ProcessLayout {
+    /// The resolved layout.
+    pub layout: Layout,
+    /// The keep-awake spinner, while it runs (stopped on drop).
+    pub keep_awake: Option<KeepAwake>,
+}
+
+impl ProcessLayout {
+    /// Resolves `rt_thread` and `others` (`[rt] cpus`, `process_cpus`) for `role`
+    /// on the CPUs this thread may use, pins the calling thread (so every thread it
+    /// spawns afterwards) to the others' CPUs, and starts the keep-awake spinner on
+    /// the real-time thread's CPUs when `keep_awake` and they are pinned. Logs what
+    /// it did; a refused step is logged as a warning and the process runs on without
+    /// it.
+    pub fn start(role: Role, rt_thread: &CpuChoice, others: &CpuChoice, keep_awake: bool) -> Self {
+        let layout = Layout::resolve(role, rt_thread, others, &allowed_cpus());
+        if let Some(cpus) = &layout.others {
+            match rt::pin_to_cpus(cpus) {
+                Ok(()) => tracing::info!(
+                    "threads other than the real-time thread pinned to CPUs {cpus:?} (rt.process_cpus)"
+                ),
+                Err(e) => tracing::warn!("rt.process_cpus: {e}; the other threads run unpinned"),
+            }
+        }
+        let keep_awake = match (&layout.rt_thread, keep_awake) {
+            (Some(cpus), true) => match KeepAwake::start(cpus) {
+                Ok(k) => {
+                    tracing::info!("keep-awake: SCHED_IDLE spinner on CPUs {cpus:?}");
+                    Some(k)
+                }
+                Err(e) => {
+                    tracing::warn!(
+                        "rt.keep_awake: {e}; the real-time CPU may idle between periods"
+                    );
+                    None
+                }
+            },
+            (None, true) => {
+                tracing::info!("keep-awake off: the real-time thread is not pinned");
+                None
+            }
+            (_, false) => None,
+        };
+        Self { layout, keep_awake }
+    }
+
+    /// Starts the layout of `settings` (see [`ProcessLayout::start`]).
+    pub fn of(role: Role, settings: &RtSettings) -> Self {
+        Self::start(
+            role,
+            &settings.cpus,
+            &settings.process_cpus,
+            settings.keep_awake,
+        )
+    }
+
+    /// `thread` (what the real-time thread passes to [`rt::apply`]) pinned to the
+    /// layout's real-time CPUs.
+    pub fn pin(&self, thread: &RtConfig) -> RtConfig {
+        RtConfig {
+            cpus: self.layout.rt_thread.clone(),
+            ..thread.clone()
+        }
     }
 }
 
@@ -268,6 +371,20 @@ mod tests {
         assert_eq!(l, Layout::default());
         let l = Layout::daemon(&CpuChoice::None, &CpuChoice::List(vec![1]), &[0, 1]);
         assert_eq!(l.others, Some(vec![1]));
+    }
+
+    #[test]
+    fn resolve_gives_the_owner_the_last_cpu_and_keeps_peers_off_it() {
+        let auto = CpuChoice::Auto;
+        assert_eq!(
+            Layout::resolve(Role::Owner, &auto, &auto, &[0, 1]),
+            Layout::daemon(&auto, &auto, &[0, 1])
+        );
+        let peer = Layout::resolve(Role::Peer, &auto, &auto, &[0, 1, 2]);
+        assert_eq!(peer.others, Some(vec![0, 1]));
+        assert_eq!(peer.rt_thread, None, "auto: the process's CPUs");
+        let listed = Layout::resolve(Role::Peer, &CpuChoice::List(vec![1]), &auto, &[0, 1, 2]);
+        assert_eq!(listed.rt_thread, Some(vec![1]));
     }
 
     #[test]

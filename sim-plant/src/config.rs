@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use pursuit_interface::ServiceNames;
+use pursuit_rt::config::{KeyError, RtSection, RtSettings, TomlError};
 use serde::Deserialize;
 
 /// The file used when `--config` is not given, relative to the working directory.
@@ -50,7 +51,7 @@ pub enum ConfigError {
         /// The file, `<defaults>` or the command-line flag.
         path: String,
         /// Dotted key, e.g. `arm.rate_hz`.
-        key: &'static str,
+        key: String,
         /// What is wrong, with the numbers.
         reason: String,
     },
@@ -70,7 +71,9 @@ pub struct PlantConfig {
     pub arm: ArmConfig,
     /// `[scene]`
     pub scene: SceneConfig,
-    /// `[rt]`: real-time setup of the arm thread.
+    /// `[rt]`: real-time setup of the arm thread, as written (the table every
+    /// process shares, [`pursuit_rt::config`]; missing keys take
+    /// [`RtSettings::plant`]). [`PlantConfig::rt_settings`] resolves it.
     pub rt: RtSection,
 }
 
@@ -123,96 +126,11 @@ pub struct SceneConfig {
     pub rate_hz: Option<f64>,
 }
 
-/// `[rt]`: real-time setup of the arm thread, each step optional and reported at
-/// start-up (refused steps are logged; the plant runs on without them).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RtSection {
-    /// `mlockall` the process. Default false.
-    pub mlock: bool,
-    /// `SCHED_FIFO` priority of the arm thread, 1..=99; unset: `SCHED_OTHER`.
-    /// Default unset (keep it below the daemon's control thread, e.g. 70).
-    pub fifo_priority: Option<i32>,
-    /// CPUs to pin the arm thread to (non-empty); unset: no pinning. Default unset.
-    pub cpus: Option<Vec<usize>>,
-    /// CPUs of the whole process (set before any thread starts): `"auto"` keeps off
-    /// the CPU the daemon's control thread takes by default (the last one, when
-    /// there are two or more), `"none"` or a list. Default `"auto"`.
-    pub process_cpus: pursuit_rt::cpus::CpuChoice,
-    /// Timer slack of the arm thread, ns; 0 = leave the kernel's default (50 us).
-    /// Default 1.
-    pub timer_slack_ns: u64,
-}
-
-impl Default for RtSection {
-    fn default() -> Self {
-        Self {
-            mlock: false,
-            fifo_priority: None,
-            cpus: None,
-            process_cpus: pursuit_rt::cpus::CpuChoice::Auto,
-            timer_slack_ns: 1,
-        }
-    }
-}
-
-impl RtSection {
-    /// The daemon library's form of it.
-    pub fn to_rt_config(&self) -> pursuit_rt::rt::RtConfig {
-        pursuit_rt::rt::RtConfig {
-            mlock: self.mlock,
-            fifo_priority: self.fifo_priority,
-            cpus: self.cpus.clone(),
-            timer_slack_ns: (self.timer_slack_ns > 0).then_some(self.timer_slack_ns),
-        }
-    }
-}
-
-/// toml's error as "key `arm.rate_hz`: invalid type: ... (line 2, column 11)" when
-/// the error points into a `key = value` line, else toml's own message (which quotes
-/// the line).
-fn describe(text: &str, e: &toml::de::Error) -> String {
-    let located = e.span().and_then(|span| {
-        let key = key_at(text, span.start)?;
-        let before = text.get(..span.start)?;
-        let line = before.matches('\n').count() + 1;
-        let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
-        Some(format!(
-            "key `{key}`: {} (line {line}, column {column})",
-            e.message().trim_end()
-        ))
-    });
-    located.unwrap_or_else(|| e.to_string().trim_end().to_owned())
-}
-
-/// The dotted key of the `key = value` line holding byte `offset` of `text`, with the
-/// `[table]` it sits in.
-fn key_at(text: &str, offset: usize) -> Option<String> {
-    let before = text.get(..offset)?;
-    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
-    let rest = text.get(line_start..)?;
-    let line = rest.lines().next()?;
-    let (lhs, _) = line.split_once('=')?;
-    let key = lhs.trim();
-    if key.is_empty() || key.starts_with('[') || key.starts_with('#') {
-        return None;
-    }
-    let table = before[..line_start].lines().rev().find_map(|l| {
-        let l = l.trim();
-        let inner = l.strip_prefix('[')?.split(']').next()?.trim();
-        Some(inner.trim_start_matches('[').trim().to_owned())
-    });
-    Some(match table {
-        Some(t) if !t.is_empty() => format!("{t}.{key}"),
-        _ => key.to_owned(),
-    })
-}
-
-fn range(key: &'static str, v: f64, lo: f64, hi: f64) -> Result<(), (&'static str, String)> {
+fn range(key: &str, v: f64, lo: f64, hi: f64) -> Result<(), KeyError> {
     if v.is_finite() && v >= lo && v <= hi {
         Ok(())
     } else {
-        Err((key, format!("{v} is outside [{lo}, {hi}]")))
+        Err(KeyError::new(key, format!("{v} is outside [{lo}, {hi}]")))
     }
 }
 
@@ -221,7 +139,7 @@ impl PlantConfig {
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, ConfigError> {
         let c: Self = toml::from_str(text).map_err(|e| ConfigError::Parse {
             path: origin.to_owned(),
-            message: describe(text, &e),
+            message: TomlError::of(text, &e).to_string(),
         })?;
         c.check(origin)?;
         Ok(c)
@@ -230,14 +148,13 @@ impl PlantConfig {
     /// Loads `explicit` (which must exist), else [`DEFAULT_PATH`] if it exists, else
     /// the defaults. Returns the file used, if any.
     pub fn load(explicit: Option<&Path>) -> Result<(Self, Option<PathBuf>), ConfigError> {
-        let path = match explicit {
+        let path = match pursuit_rt::source::config_file(explicit, Path::new(DEFAULT_PATH)) {
             Some(p) if !p.exists() => {
                 return Err(ConfigError::Missing {
                     path: p.to_path_buf(),
                 });
             }
             Some(p) => p.to_path_buf(),
-            None if Path::new(DEFAULT_PATH).exists() => PathBuf::from(DEFAULT_PATH),
             None => {
                 let c = Self::default();
                 c.check("<defaults>")?;
@@ -254,22 +171,21 @@ impl PlantConfig {
 
     /// Checks every value's range; `origin` names the file in errors.
     pub fn check(&self, origin: &str) -> Result<(), ConfigError> {
-        self.check_ranges()
-            .map_err(|(key, reason)| ConfigError::Invalid {
-                path: origin.to_owned(),
-                key,
-                reason,
-            })
+        self.check_ranges().map_err(|e| ConfigError::Invalid {
+            path: origin.to_owned(),
+            key: e.key,
+            reason: e.reason,
+        })
     }
 
-    fn check_ranges(&self) -> Result<(), (&'static str, String)> {
-        ServiceNames::new(&self.prefix).map_err(|e| ("prefix", e.to_string()))?;
+    fn check_ranges(&self) -> Result<(), KeyError> {
+        ServiceNames::new(&self.prefix).map_err(|e| KeyError::new("prefix", e.to_string()))?;
         let a = &self.arm;
         range("arm.rate_hz", a.rate_hz, ARM_MIN_RATE_HZ, ARM_MAX_RATE_HZ)?;
         range("arm.watchdog_ms", a.watchdog_ms, 1.0, 1000.0)?;
         let period_ms = 1000.0 / a.rate_hz;
         if a.watchdog_ms < 2.0 * period_ms {
-            return Err((
+            return Err(KeyError::new(
                 "arm.watchdog_ms",
                 format!(
                     "{} is shorter than two arm periods (2 x {period_ms} ms at {} Hz)",
@@ -292,38 +208,31 @@ impl PlantConfig {
         if let Some(r) = self.scene.rate_hz {
             range("scene.rate_hz", r, 1.0, 1000.0)?;
         }
-        if let Some(p) = self.rt.fifo_priority {
-            let (lo, hi) = (
-                pursuit_rt::rt::FIFO_MIN_PRIORITY,
-                pursuit_rt::rt::FIFO_MAX_PRIORITY,
-            );
-            if !(lo..=hi).contains(&p) {
-                return Err(("rt.fifo_priority", format!("{p} is outside [{lo}, {hi}]")));
-            }
-        }
-        if self.rt.cpus.as_ref().is_some_and(Vec::is_empty) {
-            return Err(("rt.cpus", "is empty; leave it out for no pinning".into()));
-        }
-        self.rt
-            .process_cpus
-            .check()
-            .map_err(|r| ("rt.process_cpus", r))?;
+        self.rt.resolve(RtSettings::plant())?;
         if let Some(f) = &self.iceoryx2_config
             && f.as_os_str().is_empty()
         {
-            return Err((
+            return Err(KeyError::new(
                 "iceoryx2_config",
-                "is empty; leave it out for the defaults".into(),
+                "is empty; leave it out for the defaults",
             ));
         }
         Ok(())
+    }
+
+    /// The `[rt]` settings: what the file says, [`RtSettings::plant`] for the rest.
+    /// Checked when the file was read ([`PlantConfig::check`]).
+    pub fn rt_settings(&self) -> RtSettings {
+        self.rt
+            .resolve(RtSettings::plant())
+            .unwrap_or_else(|_| RtSettings::plant())
     }
 
     /// Replaces the prefix (from `--prefix`) and checks it.
     pub fn set_prefix(&mut self, prefix: &str) -> Result<(), ConfigError> {
         ServiceNames::new(prefix).map_err(|e| ConfigError::Invalid {
             path: "--prefix".into(),
-            key: "prefix",
+            key: "prefix".into(),
             reason: e.to_string(),
         })?;
         self.prefix = prefix.to_owned();
@@ -383,9 +292,9 @@ mod tests {
 
     #[test]
     fn rt_section_maps_to_the_daemon_config() {
-        let c =
-            PlantConfig::from_toml("[rt]\nmlock = true\ntimer_slack_ns = 0", "x").expect("valid");
-        let r = c.rt.to_rt_config();
+        let c = PlantConfig::from_toml("[rt]\nmlock = true\ntimer_slack_ns = \"default\"", "x")
+            .expect("valid");
+        let r = c.rt_settings().thread_config(None);
         assert!(r.mlock);
         assert_eq!(r.timer_slack_ns, None);
         assert_eq!(r.fifo_priority, None);

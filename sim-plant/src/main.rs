@@ -8,6 +8,7 @@ use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
 use clap::Parser;
+use pursuit_rt::errors::chain_text;
 use sim_plant::{PlantConfig, RunOptions};
 
 /// The simulated plant: an arm that follows joint commands and a scene that observes
@@ -39,7 +40,7 @@ fn main() -> std::process::ExitCode {
     match run() {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("sim-plant: error: {e:#}");
+            eprintln!("sim-plant: error: {}", chain_text(e.as_ref()));
             std::process::ExitCode::FAILURE
         }
     }
@@ -64,7 +65,7 @@ fn run() -> Result<()> {
         Some(s) if s.is_finite() && s > 0.0 && s <= 1.0e6 => Some(Duration::from_secs_f64(s)),
         Some(s) => bail!("--duration {s}: must be a number of seconds in (0, 1e6]"),
     };
-    let scenario = sim_plant::scenario::load(&args.scenario)?;
+    let scenario = sim_plant::scenario::load(&args.scenario, &[])?;
     match &file {
         Some(f) => tracing::info!("config {}", f.display()),
         None => tracing::info!("config: defaults (no {})", sim_plant::config::DEFAULT_PATH),

@@ -18,6 +18,7 @@ use std::time::{Duration, Instant};
 use pursuit_core::arm::{ArmError, ArmModel};
 use pursuit_core::scenario::Scenario;
 use pursuit_interface::{PrefixError, ServiceNames, transport};
+use pursuit_rt::cpus::{ProcessLayout, Role};
 use pursuit_rt::rt::RtReport;
 use pursuit_rt::timing::TimingError;
 
@@ -159,6 +160,9 @@ pub fn run(opts: RunOptions, stop: &Arc<AtomicBool>) -> Result<RunReport, RunErr
             }
         })?;
     let scene_rate = cfg.scene.rate_hz.unwrap_or(s.sensor.rate_hz);
+    let rt = cfg.rt_settings();
+    // Before any thread: they inherit it.
+    let layout = ProcessLayout::of(Role::Peer, &rt);
     let arm = opts
         .arm
         .then(|| ArmParams::from_scenario(s, &cfg.arm))
@@ -166,7 +170,7 @@ pub fn run(opts: RunOptions, stop: &Arc<AtomicBool>) -> Result<RunReport, RunErr
         .map(|params| ArmHalf {
             params,
             rate_hz: cfg.arm.rate_hz,
-            rt: cfg.rt.to_rt_config(),
+            rt: layout.pin(&rt.thread_config(None)),
             config: ice.clone(),
             names: names.clone(),
         });
@@ -184,12 +188,6 @@ pub fn run(opts: RunOptions, stop: &Arc<AtomicBool>) -> Result<RunReport, RunErr
         None
     };
 
-    // Before any thread: they inherit it.
-    match pursuit_rt::cpus::pin_peer_process(&cfg.rt.process_cpus) {
-        Ok(Some(cpus)) => tracing::info!("process pinned to CPUs {cpus:?} (rt.process_cpus)"),
-        Ok(None) => {}
-        Err(e) => tracing::warn!("rt.process_cpus: {e}; running unpinned"),
-    }
     let (tx, rx) = mpsc::channel();
     let mut expected = 0;
     let mut arm_h = None;
@@ -254,6 +252,7 @@ pub fn run(opts: RunOptions, stop: &Arc<AtomicBool>) -> Result<RunReport, RunErr
     stop.store(true, Ordering::Relaxed);
     let arm = join("arm", arm_h);
     let scene = join("scene", scene_h);
+    drop(layout);
     let tidy = cleanup::tidy(&ice, &names);
     let report = RunReport {
         arm: arm?,

@@ -9,7 +9,7 @@ pub const DT: f64 = 0.001;
 
 /// The simulation of a built-in scenario.
 pub fn config(name: &str) -> Result<SimConfig> {
-    let s = crate::scenarios::load(name)?;
+    let s = crate::scenarios::load(name, &[])?;
     Ok(s.sim_config(DT)?)
 }
 

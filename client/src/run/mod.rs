@@ -264,7 +264,7 @@ fn follow(
 
 /// Runs `pursuit run`.
 pub fn execute(args: &RunArgs) -> Result<()> {
-    let scenario = scenarios::load(&args.scenario)?;
+    let scenario = scenarios::load(&args.scenario, &[])?;
     let duration_s = args.duration.unwrap_or(scenario.duration_s);
     seconds("--duration", duration_s)?;
     anyhow::ensure!(

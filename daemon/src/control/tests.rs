@@ -34,7 +34,7 @@ struct Rig {
 }
 
 fn scenario(prediction: bool, observe_s: f64) -> Scenario {
-    let mut s = load_scenario("fig12").expect("fig12");
+    let mut s = load_scenario("fig12", &[]).expect("fig12");
     s.planner.prediction = prediction;
     s.planner.observe_s = observe_s;
     s

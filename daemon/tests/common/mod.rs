@@ -181,7 +181,7 @@ pub fn spawn_scene(config: Config, names: ServiceNames, stop: Arc<AtomicBool>) -
     std::thread::spawn(move || {
         let node = open_node::<ipc::Service>(&config, "test-scene").expect("scene node");
         let obs_pub = publisher::<_, Observation>(&node, &names).expect("observation publisher");
-        let scenario = pursuitd::scenario::load_scenario("fig12").expect("fig12");
+        let scenario = pursuitd::scenario::load_scenario("fig12", &[]).expect("fig12");
         let scene = scenario.scene();
         let start = monotonic_ns();
         let mut seq = 0;

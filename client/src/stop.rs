@@ -7,7 +7,8 @@ use anyhow::Result;
 use clap::Args;
 use pursuit_interface::{ControlCommand, DEFAULT_PREFIX, Topic};
 
-use crate::run::link::{Link, fmt_secs, monotonic_ns};
+use crate::run::link::{Link, fmt_secs};
+use pursuit_rt::clock::monotonic_ns;
 
 /// A status older than this means the daemon stopped publishing.
 pub const STATUS_SILENCE: Duration = Duration::from_secs(1);

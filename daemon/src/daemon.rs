@@ -19,7 +19,8 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
-use pursuit_interface::{ServiceNames, ValidationParams, iceoryx2_config, open_node};
+use pursuit_interface::summary::{DaemonSummary, LatencyUs, SummaryLatencies, SummaryRt};
+use pursuit_interface::{RejectReason, ServiceNames, ValidationParams, iceoryx2_config, open_node};
 use tracing::{info, warn};
 
 use crate::DaemonError;
@@ -40,7 +41,7 @@ use pursuit_rt::timing::Periodic;
 /// Name of the interval log written into the statistics directory.
 pub const INTERVAL_LOG_FILE: &str = "pursuitd.hlog";
 /// Name of the JSON summary written into the statistics directory.
-pub const SUMMARY_FILE: &str = "summary.json";
+pub use pursuit_interface::summary::SUMMARY_FILE;
 
 /// What a run ended with.
 #[derive(Debug)]
@@ -282,61 +283,64 @@ fn us(ns: u64) -> f64 {
 
 /// The summary file's content: the [`StatsSummary`] figures in us, the counters and
 /// the real-time flags.
-pub fn summary_json(
+pub fn daemon_summary(
     summary: &StatsSummary,
     settings: &Settings,
     algorithm: &Algorithm,
     shared: &Shared,
-) -> serde_json::Value {
+) -> DaemonSummary {
     use std::sync::atomic::Ordering::Relaxed;
-    let mut latency = serde_json::Map::new();
-    for m in Metric::ALL {
+    let latency = |m: Metric| {
         let s = summary.metric(m);
-        latency.insert(
-            m.name().to_owned(),
-            serde_json::json!({
-                "count": s.count,
-                "p50": us(s.p50_ns),
-                "p99": us(s.p99_ns),
-                "p999": us(s.p999_ns),
-                "max": us(s.max_ns),
-                "mean": s.mean_ns / 1000.0,
-            }),
-        );
-    }
-    let mut rejected = serde_json::Map::new();
+        LatencyUs {
+            count: s.count,
+            p50: us(s.p50_ns),
+            p99: us(s.p99_ns),
+            p999: us(s.p999_ns),
+            max: us(s.max_ns),
+            mean: s.mean_ns / 1000.0,
+        }
+    };
     let counts = shared.rejected_counts();
-    for r in pursuit_interface::RejectReason::ALL {
-        rejected.insert(r.name().to_owned(), counts[r.index()].into());
-    }
     let rt = shared.rt.get();
-    serde_json::json!({
-        "scenario": algorithm.name,
-        "prefix": settings.prefix,
-        "pid": std::process::id(),
-        "rate_hz": settings.rate_hz,
-        "elapsed_s": summary.elapsed_s,
-        "ticks": shared.ticks.load(Relaxed),
-        "missed_deadlines": shared.missed_deadlines.load(Relaxed),
-        "tick_records": summary.ticks,
-        "dropped_tick_records": summary.dropped_tick_records,
-        "planner_runs": summary.planner_runs,
-        "saturated_values": summary.saturated_values,
-        "phase": shared.phase().name(),
-        "path": shared.path.load(Relaxed),
-        "plant_losses": shared.plant_losses.load(Relaxed),
-        "scene_losses": shared.scene_losses.load(Relaxed),
-        "phase_transitions": shared.phase_transitions.load(Relaxed),
-        "error_count": shared.error_count.load(Relaxed),
-        "rejected": rejected,
-        "rt": {
-            "fifo": rt.is_some_and(|r| r.fifo),
-            "mlock": rt.is_some_and(|r| r.mlock),
-            "pinned": rt.is_some_and(|r| r.pinned),
-            "report": rt.map(ToString::to_string),
+    DaemonSummary {
+        scenario: algorithm.name.clone(),
+        prefix: settings.prefix.clone(),
+        pid: std::process::id(),
+        rate_hz: settings.rate_hz,
+        elapsed_s: summary.elapsed_s,
+        ticks: shared.ticks.load(Relaxed),
+        missed_deadlines: shared.missed_deadlines.load(Relaxed),
+        tick_records: summary.ticks,
+        dropped_tick_records: summary.dropped_tick_records,
+        planner_runs: summary.planner_runs,
+        saturated_values: summary.saturated_values,
+        phase: shared.phase().name().to_owned(),
+        path: shared.path.load(Relaxed),
+        plant_losses: shared.plant_losses.load(Relaxed),
+        scene_losses: shared.scene_losses.load(Relaxed),
+        phase_transitions: shared.phase_transitions.load(Relaxed),
+        error_count: shared.error_count.load(Relaxed),
+        rejected: RejectReason::ALL
+            .iter()
+            .map(|r| (r.name().to_owned(), counts[r.index()]))
+            .collect(),
+        rt: SummaryRt {
+            fifo: rt.is_some_and(|r| r.fifo),
+            mlock: rt.is_some_and(|r| r.mlock),
+            pinned: rt.is_some_and(|r| r.pinned),
+            report: rt.map(ToString::to_string),
         },
-        "latency_us": latency,
-    })
+        latency_us: SummaryLatencies {
+            wake_lateness: latency(Metric::WakeLateness),
+            tick_compute: latency(Metric::TickCompute),
+            period: latency(Metric::Period),
+            observation_age: latency(Metric::ObservationAge),
+            observation_to_command: latency(Metric::ObservationToCommand),
+            command_to_state: latency(Metric::CommandToState),
+            planner_compute: latency(Metric::PlannerCompute),
+        },
+    }
 }
 
 fn write_stats(
@@ -356,7 +360,7 @@ fn write_stats(
     let mut files = vec![log];
     files.extend(collector.write_percentile_tables(dir)?);
     let path = dir.join(SUMMARY_FILE);
-    let text = serde_json::to_string_pretty(&summary_json(summary, settings, algorithm, shared))
+    let text = serde_json::to_string_pretty(&daemon_summary(summary, settings, algorithm, shared))
         .unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"));
     std::fs::write(&path, text + "\n").map_err(|source| DaemonError::Write {
         path: path.clone(),

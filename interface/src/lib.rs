@@ -15,6 +15,9 @@
 //! | [`daemon_to_client`] | daemon → client | [`DaemonStatus`] (680 B) | `{prefix}/status` |
 //! | [`client_to_daemon`] | client → daemon | [`ControlRequest`] (32 B) | `{prefix}/control` |
 //!
+//! Beside the messages, [`summary`] is the daemon's run summary file (`summary.json`,
+//! serde), read by clients.
+//!
 //! Every message starts with a [`Header`]. Messages hold only integers, floats and
 //! fixed arrays of them (no `bool`, no Rust enum), so every bit pattern a peer writes
 //! is a valid value and validation can refuse it safely.
@@ -34,6 +37,7 @@ pub mod reject;
 pub mod scene_to_client;
 pub mod scene_to_daemon;
 pub mod sequence;
+pub mod summary;
 pub mod transport;
 pub mod validate;
 mod wire;
@@ -48,6 +52,7 @@ pub use reject::{RejectReason, Rejection};
 pub use scene_to_client::{Evaluation, GroundTruth, TrueObstacle};
 pub use scene_to_daemon::{Observation, ObservedObstacle, ValidObservation, ValidObstacle};
 pub use sequence::{SequenceStep, SequenceTracker};
+pub use summary::{DaemonSummary, SUMMARY_FILE};
 pub use transport::{
     InterfaceError, LatestPublisher, LatestSubscriber, Received, iceoryx2_config, open_node,
     open_service, publisher, subscriber,

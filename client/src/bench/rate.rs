@@ -19,9 +19,8 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use pursuit_interface::ServiceNames;
 use pursuit_interface::transport::remove_shm_files;
-use serde_json::Value;
+use pursuit_interface::{DaemonSummary, SUMMARY_FILE, ServiceNames};
 
 use super::memory::{self, MemoryResult};
 use crate::run::child_args;
@@ -125,11 +124,7 @@ pub fn run(each: Duration, out: Option<&Path>) -> Result<RateResult> {
                 memory = samples;
             }
             if rt.is_empty() {
-                rt = summary
-                    .pointer("/rt/report")
-                    .and_then(Value::as_str)
-                    .unwrap_or("unknown")
-                    .to_string();
+                rt = summary.rt.report.unwrap_or_else(|| "unknown".into());
             }
             runs.push(r);
         }
@@ -160,7 +155,7 @@ fn one(
     dir: &Path,
     daemon: &Path,
     plant: &Path,
-) -> Result<(RateRun, Value, MemoryResult)> {
+) -> Result<(RateRun, DaemonSummary, MemoryResult)> {
     let prefix = prefix(hz);
     let names = ServiceNames::new(&prefix).with_context(|| format!("prefix {prefix}"))?;
     let stats = dir.join("stats");
@@ -202,7 +197,7 @@ fn one(
     let removed = remove_shm_files(&names);
     watched?;
     removed.with_context(|| format!("removing the /dev/shm files of prefix {prefix}"))?;
-    let path: PathBuf = stats.join(pursuitd::daemon::SUMMARY_FILE);
+    let path: PathBuf = stats.join(SUMMARY_FILE);
     let text = std::fs::read_to_string(&path).with_context(|| {
         format!(
             "reading the daemon's {} ({})\n{}",
@@ -211,18 +206,12 @@ fn one(
             kids[0].tail_report()
         )
     })?;
-    let summary: Value =
-        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
-    let count = |key: &str| {
-        summary
-            .get(key)
-            .and_then(Value::as_u64)
-            .with_context(|| format!("{}: no count {key}", path.display()))
-    };
+    let summary: DaemonSummary = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not the daemon's summary", path.display()))?;
     let run = RateRun {
         hz,
-        ticks: count("ticks")?,
-        missed: count("missed_deadlines")?,
+        ticks: summary.ticks,
+        missed: summary.missed_deadlines,
         stops,
     };
     Ok((run, summary, samples))

@@ -19,8 +19,8 @@ use clap::Args;
 use pursuit_interface::{DEFAULT_PREFIX, ValidationParams};
 use serde_json::{Value, json};
 
-use crate::run::link::monotonic_ns;
 use probe::Probe;
+use pursuit_rt::clock::monotonic_ns;
 
 /// How long the check waits for a daemon's status before concluding none runs.
 pub const DAEMON_WAIT: Duration = Duration::from_millis(350);

@@ -15,6 +15,7 @@ use pursuit_interface::{
     LatestSubscriber, ServiceNames, Topic, ValidJointState, ValidationParams, iceoryx2_config,
     open_node, publisher, subscriber,
 };
+use pursuit_rt::clock::monotonic_ns;
 
 /// Environment variable naming the iceoryx2 config file (overrides the lookup below).
 pub const ICEORYX2_CONFIG_ENV: &str = "PURSUIT_ICEORYX2_CONFIG";
@@ -30,14 +31,6 @@ pub fn iceoryx2_config_file() -> Option<PathBuf> {
     }
     let p = Path::new(ICEORYX2_CONFIG_FILE);
     p.is_file().then(|| p.to_path_buf())
-}
-
-/// `CLOCK_MONOTONIC` now, ns: the clock every message stamp uses.
-pub fn monotonic_ns() -> u64 {
-    use nix::time::{ClockId, clock_gettime};
-    let t = clock_gettime(ClockId::CLOCK_MONOTONIC).expect("CLOCK_MONOTONIC is always readable");
-    // tv_sec and tv_nsec are non-negative for CLOCK_MONOTONIC.
-    t.tv_sec() as u64 * 1_000_000_000 + t.tv_nsec() as u64
 }
 
 /// A message and when this client received it (`CLOCK_MONOTONIC` ns).
@@ -229,14 +222,6 @@ mod tests {
         assert_eq!(fmt_secs(Duration::from_secs(1)), "1");
         assert_eq!(fmt_secs(Duration::from_millis(500)), "0.5");
         assert_eq!(fmt_secs(Duration::from_millis(2250)), "2.25");
-    }
-
-    #[test]
-    fn monotonic_clock_moves_forward() {
-        let a = monotonic_ns();
-        std::thread::sleep(Duration::from_millis(2));
-        let b = monotonic_ns();
-        assert!(b >= a + 2_000_000, "{a} {b}");
     }
 
     #[test]

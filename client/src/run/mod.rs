@@ -32,12 +32,13 @@ use pursuit_interface::scene_to_client::{EVAL_GRASPED, TRUTH_SCENARIO_FINISHED};
 use pursuit_interface::{DEFAULT_PREFIX, Phase, Topic};
 
 use self::children::{Child, DAEMON_BIN, PLANT_BIN};
-use self::link::{Link, fmt_secs, monotonic_ns};
+use self::link::{Link, fmt_secs};
 use self::progress::Progress;
 use self::record::Recorder;
 use self::summary::{End, Outcome};
 use crate::scenarios;
 use crate::status::{phase_name, scene_time_s};
+use pursuit_rt::clock::monotonic_ns;
 
 /// The children run this much longer than `--duration` on their own (`--duration`
 /// passed to them), so they end even if `pursuit` itself is killed, s.

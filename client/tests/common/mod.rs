@@ -14,13 +14,13 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 use iceoryx2::prelude::ipc;
-use pursuit_client::run::link::monotonic_ns;
 use pursuit_interface::daemon_to_client::{STATUS_PLANT_CONNECTED, STATUS_SCENE_CONNECTED};
 use pursuit_interface::scene_to_client::{
     EVAL_ARM_KNOWN, EVAL_CLEARANCE_VALID, EVAL_GRASPED, TRUE_OBSTACLE_VALID, TRUTH_OBJECT_PRESENT,
     TrueObstacle,
 };
 use pursuit_interface::*;
+use pursuit_rt::clock::monotonic_ns;
 
 static NEXT: AtomicUsize = AtomicUsize::new(0);
 

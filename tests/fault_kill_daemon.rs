@@ -125,7 +125,7 @@ fn daemon_killed_during_tracking_plant_holds_and_a_new_daemon_resumes_and_grasps
         assert_eq!(first.velocity_rad_s[i], 0.0);
     }
     // The new daemon's start-up removed them (iceoryx2 cleans dead nodes when a node
-    // is created, and `cleanup::startup_cleanup` sweeps whatever is left).
+    // is created, and `pursuit_interface::cleanup::reclaim_dead_nodes` sweeps whatever is left).
     let log = common::log_text(&dir.join("d2.log"));
     let dead_after = common::node_states(&prefix).1;
     eprintln!("dead nodes: {dead_before} before the restart, {dead_after} after");

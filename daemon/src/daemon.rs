@@ -19,12 +19,12 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
+use pursuit_interface::cleanup;
 use pursuit_interface::summary::{DaemonSummary, LatencyUs, SummaryLatencies, SummaryRt};
 use pursuit_interface::{RejectReason, ServiceNames, ValidationParams, iceoryx2_config, open_node};
 use tracing::{info, warn};
 
 use crate::DaemonError;
-use crate::cleanup;
 use crate::config::Settings;
 use crate::control::{ControlLogic, ControlLoop, ControlParams};
 use crate::planner::{PlannerSetup, run_planner_thread};
@@ -133,7 +133,8 @@ pub fn run(
         settings.keep_awake,
     );
     let rt_config = layout.pin(&settings.rt);
-    let c = cleanup::startup_cleanup(&iox)?;
+    let c = cleanup::reclaim_dead_nodes(&iox, "pursuitd-cleanup")
+        .map_err(|e| DaemonError::ipc("start-up cleanup", e))?;
     if c.cleaned > 0 || c.failed > 0 {
         info!(
             "start-up: cleaned up {} dead iceoryx2 node(s) of prefix {:?}, {} failed",
@@ -259,16 +260,12 @@ pub fn run(
         Some(dir) => write_stats(dir, &collector, &summary, settings, algorithm, &shared)?,
         None => Vec::new(),
     };
-    let shm_removed = match cleanup::exit_cleanup(&iox, &names) {
-        Ok(f) => f,
-        Err(e) => {
-            warn!(
-                "removing the shared memory of prefix {:?}: {e}",
-                settings.prefix
-            );
-            Vec::new()
-        }
-    };
+    let tidy = cleanup::last_one_out(&iox, &names);
+    match &tidy.error {
+        Some(_) => warn!("shared memory of prefix {:?}: {tidy}", settings.prefix),
+        None => info!("shared memory: {tidy}"),
+    }
+    let shm_removed = tidy.removed;
     Ok(RunReport {
         summary,
         files,

@@ -13,7 +13,6 @@
 //! | [`planner`] | the planner thread |
 //! | [`status`] | the stats/status thread: histograms, `DaemonStatus`, requests |
 //! | [`shared`] | atomics and events shared by the threads |
-//! | [`cleanup`] | dead-node cleanup, shared memory removal on exit |
 //! | [`daemon`] | start-up, threads, clean stop, files on exit |
 //!
 //! Rule for the control thread: nothing it calls per tick allocates, locks, logs or
@@ -21,7 +20,6 @@
 //! `tests/no_alloc_infra.rs` checks the allocation part for the infrastructure,
 //! `tests/no_alloc_tick.rs` for a whole control tick with real iceoryx2 ports.
 
-pub mod cleanup;
 pub mod cli;
 pub mod config;
 pub mod control;

@@ -139,11 +139,11 @@ fn log_event(e: &Event, last_error: &mut String) {
 }
 
 fn cleanup_dead_nodes(node: &Node<ipc::Service>, why: &str) {
-    let c = node.try_cleanup_dead_nodes();
-    if c.cleanups > 0 || c.failed_cleanups > 0 {
+    let c = pursuit_interface::cleanup::reclaim_with(node);
+    if c.cleaned > 0 || c.failed > 0 {
         info!(
             "{why}: cleaned up {} dead iceoryx2 node(s), {} failed",
-            c.cleanups, c.failed_cleanups
+            c.cleaned, c.failed
         );
     }
 }

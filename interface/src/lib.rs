@@ -27,6 +27,7 @@
 //!
 //! Units: mm, rad, s; time stamps are `CLOCK_MONOTONIC` nanoseconds.
 
+pub mod cleanup;
 pub mod client_to_daemon;
 pub mod daemon_to_client;
 pub mod daemon_to_plant;

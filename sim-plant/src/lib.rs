@@ -23,11 +23,10 @@
 //! | [`arm`], [`delay`] | the arm's dynamics, watchdog and delay line (pure) |
 //! | [`scene`], [`evaluate`] | observations, ground truth, evaluation (pure) |
 //! | [`arm_half`], [`scene_half`] | the two threads |
-//! | [`run`], [`cleanup`] | start-up, stop, shared-memory tidying |
+//! | [`run`] | start-up, stop, shared-memory tidying (`pursuit_interface::cleanup`) |
 
 pub mod arm;
 pub mod arm_half;
-pub mod cleanup;
 pub mod config;
 pub mod delay;
 pub mod evaluate;

@@ -5,8 +5,9 @@
 //! `!Send`). Both report set-up success before [`run`] logs the start-up facts; a
 //! failure in either stops both and is returned. On stop (the flag, set by the
 //! binary's SIGINT/SIGTERM handler or by `--duration`) the arm publishes a last,
-//! holding state, both threads drop their ports and nodes, and [`cleanup::tidy`]
-//! removes the prefix's last shared-memory file if no other node uses the prefix.
+//! holding state, both threads drop their ports and nodes, and
+//! [`cleanup::last_one_out`] removes the prefix's last shared-memory files if no
+//! other node uses the prefix (the policy every process shares).
 //!
 //! Every message sim-plant publishes carries `source_id` = its process id.
 
@@ -17,6 +18,7 @@ use std::time::{Duration, Instant};
 
 use pursuit_core::arm::{ArmError, ArmModel};
 use pursuit_core::scenario::Scenario;
+use pursuit_interface::cleanup::{self, Tidy};
 use pursuit_interface::{PrefixError, ServiceNames, transport};
 use pursuit_rt::cpus::{ProcessLayout, Role};
 use pursuit_rt::rt::RtReport;
@@ -24,7 +26,6 @@ use pursuit_rt::timing::TimingError;
 
 use crate::arm::{ArmParams, ArmParamsError};
 use crate::arm_half::{ArmHalf, ArmReport};
-use crate::cleanup::{self, Tidy};
 use crate::config::PlantConfig;
 use crate::scene::{SceneError, SceneSim};
 use crate::scene_half::{SceneHalf, SceneReport};
@@ -236,7 +237,7 @@ pub fn run(opts: RunOptions, stop: &Arc<AtomicBool>) -> Result<RunReport, RunErr
         stop.store(true, Ordering::Relaxed);
         let _ = join("arm", arm_h);
         let _ = join("scene", scene_h);
-        let _ = cleanup::tidy(&ice, &names);
+        let _ = cleanup::last_one_out(&ice, &names);
         return Err(e);
     }
 
@@ -253,7 +254,7 @@ pub fn run(opts: RunOptions, stop: &Arc<AtomicBool>) -> Result<RunReport, RunErr
     let arm = join("arm", arm_h);
     let scene = join("scene", scene_h);
     drop(layout);
-    let tidy = cleanup::tidy(&ice, &names);
+    let tidy = cleanup::last_one_out(&ice, &names);
     let report = RunReport {
         arm: arm?,
         scene: scene?,

@@ -89,6 +89,25 @@ pub const REJECT_COUNTER_SLOTS: usize = 16;
 
 const _: () = assert!(RejectReason::COUNT <= REJECT_COUNTER_SLOTS);
 
+/// Which reasons were seen already: a receiver logs the first refusal of each kind
+/// and only counts the rest (so a hostile publisher cannot flood the log).
+/// Fixed size, allocation-free.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FirstOfKind([bool; REJECT_COUNTER_SLOTS]);
+
+impl FirstOfKind {
+    /// Nothing seen yet.
+    pub const fn new() -> Self {
+        Self([false; REJECT_COUNTER_SLOTS])
+    }
+
+    /// True the first time `reason` is seen, false after.
+    pub fn first(&mut self, reason: RejectReason) -> bool {
+        let seen = &mut self.0[reason.index()];
+        !std::mem::replace(seen, true)
+    }
+}
+
 /// A refused message, with the numbers that explain the refusal.
 ///
 /// Every variant names the `source_id` from the message header, so a log line says
@@ -306,5 +325,14 @@ mod tests {
             "protocol version 0 from source 7, expected 1"
         );
         assert_eq!(r.reason(), RejectReason::ProtocolVersion);
+    }
+
+    #[test]
+    fn first_of_kind_is_true_once_per_reason() {
+        let mut f = FirstOfKind::new();
+        assert!(f.first(RejectReason::NotFinite));
+        assert!(!f.first(RejectReason::NotFinite));
+        assert!(f.first(RejectReason::StampTooOld));
+        assert!(!f.first(RejectReason::StampTooOld));
     }
 }

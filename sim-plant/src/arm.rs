@@ -1,14 +1,19 @@
 //! The simulated arm, pure: no clock, no I/O. Time comes in as `now_ns`
 //! (`CLOCK_MONOTONIC`) and the step `dt` (s). After construction nothing allocates.
 //!
-//! Per period the arm thread calls [`ArmSim::offer`] with the newest command received
-//! (if any), then [`ArmSim::step`], then publishes [`ArmSim::state`].
+//! [`SimArm`] is the dynamics, a [`pursuit_plant::Plant`]; [`ArmSim`] is it behind
+//! the plant's duties of the interface ([`pursuit_plant::Guarded`]). Per period the
+//! arm thread ([`crate::arm_half`], a [`pursuit_plant::PlantLoop`]) calls
+//! [`ArmSim::offer`] with every command received, then [`ArmSim::step`], then
+//! publishes [`ArmSim::state`].
 //!
-//! What a command does (docs/interface.md 3.2):
+//! What a command does (docs/interface.md 3.2; the motion is [`SimArm`]'s, the rest
+//! the plant library's):
 //! - it is validated with the interface's rules (version, joint count, flags, finite
 //!   and in range, sequence increasing per source); a refused one is counted, flagged
 //!   `COMMAND_REFUSED`, and the previous command still applies;
-//! - a valid one waits `transport_delay` in a [`DelayRing`], then is applied: targets
+//! - a valid one waits `transport_delay` in a [`pursuit_plant::delay::DelayRing`],
+//!   then is applied: targets
 //!   clamped to the joint limits (`POSITION_CLAMPED`), feedforward velocities to the
 //!   speed limits (`VELOCITY_CLAMPED`), both counted;
 //! - the joints move towards the target, at most `max_velocity * dt` per step: the
@@ -23,17 +28,18 @@
 //!   `HOLDING_REQUESTED`. The next valid command resumes.
 
 use pursuit_core::scenario::Scenario;
-use pursuit_interface::plant_to_daemon::{
-    JOINT_STATE_COMMAND_REFUSED, JOINT_STATE_HOLDING_REQUESTED, JOINT_STATE_HOLDING_WATCHDOG,
-    JOINT_STATE_POSITION_CLAMPED, JOINT_STATE_VELOCITY_CLAMPED,
-};
 use pursuit_interface::{
-    Header, JointCommand, JointState, MAX_JOINTS, RejectReason, Rejection, SequenceTracker,
-    ValidJointCommand, ValidationParams,
+    Header, JointCommand, JointState, MAX_JOINTS, Rejection, ValidationParams,
 };
+use pursuit_plant::{GuardParams, Guarded, Limits, Plant, Target};
 
 use crate::config::ArmConfig;
-use crate::delay::DelayRing;
+
+/// Why arm parameters were refused.
+pub type ArmParamsError = pursuit_plant::LimitsError;
+
+/// The arm's counters since start (the plant library's).
+pub type ArmCounters = pursuit_plant::Counters;
 
 /// Everything the arm needs, with units.
 #[derive(Debug, Clone, PartialEq)]
@@ -60,33 +66,6 @@ pub struct ArmParams {
     pub validation: ValidationParams,
 }
 
-/// Why arm parameters were refused.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ArmParamsError {
-    /// Joint count outside 1..=12.
-    #[error("the arm has {got} joints; the interface carries 1 to {MAX_JOINTS}")]
-    JointCount {
-        /// Joints asked for.
-        got: usize,
-    },
-    /// A limit pair `min >= max`, a speed limit <= 0, or an initial angle outside them.
-    #[error(
-        "joint {index}: initial {initial} rad, limits [{min}, {max}] rad, speed limit {max_velocity} rad/s are not consistent"
-    )]
-    Limits {
-        /// Joint index.
-        index: usize,
-        /// Initial angle, rad.
-        initial: f64,
-        /// Lower limit, rad.
-        min: f64,
-        /// Upper limit, rad.
-        max: f64,
-        /// Speed limit, rad/s.
-        max_velocity: f64,
-    },
-}
-
 impl ArmParams {
     /// The scenario's true arm with the plant's rate, watchdog, lag and delay.
     pub fn from_scenario(s: &Scenario, cfg: &ArmConfig) -> Result<Self, ArmParamsError> {
@@ -95,136 +74,150 @@ impl ArmParams {
         if n == 0 || n > MAX_JOINTS || a.initial_rad.len() != n {
             return Err(ArmParamsError::JointCount { got: n });
         }
+        let guard = GuardParams::new(cfg.watchdog_ms, cfg.transport_delay_ms, cfg.rate_hz);
+        let limits = Limits::uniform(n, a.joint_min_rad, a.joint_max_rad, a.max_velocity_rad_s)?;
         let mut p = Self {
             joint_count: n,
             initial_rad: [0.0; MAX_JOINTS],
-            min_rad: [0.0; MAX_JOINTS],
-            max_rad: [0.0; MAX_JOINTS],
-            max_velocity_rad_s: [0.0; MAX_JOINTS],
-            watchdog_ns: ms_to_ns(cfg.watchdog_ms),
+            min_rad: limits.min_rad,
+            max_rad: limits.max_rad,
+            max_velocity_rad_s: limits.max_velocity_rad_s,
+            watchdog_ns: guard.watchdog_ns,
             lag_time_constant_s: cfg.lag_time_constant_ms / 1000.0,
-            transport_delay_ns: ms_to_ns(cfg.transport_delay_ms),
-            delay_slots: (cfg.transport_delay_ms * cfg.rate_hz / 1000.0).ceil() as usize + 2,
-            validation: ValidationParams::default(),
+            transport_delay_ns: guard.transport_delay_ns,
+            delay_slots: guard.delay_slots,
+            validation: guard.validation,
         };
-        for i in 0..n {
-            p.initial_rad[i] = a.initial_rad[i];
-            p.min_rad[i] = a.joint_min_rad;
-            p.max_rad[i] = a.joint_max_rad;
-            p.max_velocity_rad_s[i] = a.max_velocity_rad_s;
-        }
+        p.initial_rad[..n].copy_from_slice(&a.initial_rad);
         p.check()?;
         Ok(p)
     }
 
+    /// The joints and their limits.
+    pub fn limits(&self) -> Limits {
+        Limits {
+            joint_count: self.joint_count,
+            min_rad: self.min_rad,
+            max_rad: self.max_rad,
+            max_velocity_rad_s: self.max_velocity_rad_s,
+        }
+    }
+
+    /// The plant library's part: watchdog, delay, validation.
+    pub fn guard(&self) -> GuardParams {
+        GuardParams {
+            watchdog_ns: self.watchdog_ns,
+            transport_delay_ns: self.transport_delay_ns,
+            delay_slots: self.delay_slots,
+            validation: self.validation,
+        }
+    }
+
     /// Checks joint count and limits.
     pub fn check(&self) -> Result<(), ArmParamsError> {
-        if !(1..=MAX_JOINTS).contains(&self.joint_count) {
-            return Err(ArmParamsError::JointCount {
-                got: self.joint_count,
-            });
-        }
-        for i in 0..self.joint_count {
-            let (q, lo, hi, v) = (
-                self.initial_rad[i],
-                self.min_rad[i],
-                self.max_rad[i],
-                self.max_velocity_rad_s[i],
-            );
-            let ok = lo.is_finite()
-                && hi.is_finite()
-                && lo < hi
-                && v.is_finite()
-                && v > 0.0
-                && q.is_finite()
-                && (lo..=hi).contains(&q);
-            if !ok {
-                return Err(ArmParamsError::Limits {
-                    index: i,
-                    initial: q,
-                    min: lo,
-                    max: hi,
-                    max_velocity: v,
-                });
-            }
-        }
-        Ok(())
+        self.limits().check(&self.initial_rad)
     }
 }
 
-fn ms_to_ns(ms: f64) -> u64 {
-    (ms * 1.0e6).round().max(0.0) as u64
+/// The simulated arm's dynamics: the joints move towards the target, at most
+/// `max_velocity * dt` per step; the ideal actuator (no lag) reaches a permitted
+/// target within the step; with a time constant `tau` the exact first-order lag
+/// `q' = (p + v tau - q) / tau` (target `p`, feedforward `v`, held over the step) is
+/// integrated, which follows a ramp with no steady-state error; positions never
+/// leave the limits.
+#[derive(Debug, Clone)]
+pub struct SimArm {
+    limits: Limits,
+    lag_time_constant_s: f64,
+    q: [f64; MAX_JOINTS],
+    v: [f64; MAX_JOINTS],
+    target: Target,
 }
 
-/// Counters since start.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct ArmCounters {
-    /// Valid commands accepted.
-    pub accepted: u64,
-    /// Commands refused (any reason).
-    pub refused: u64,
-    /// Refusals by reason code (docs/interface.md section 4).
-    pub refused_by_reason: [u64; 16],
-    /// Applied commands whose target position was clamped to the joint limits.
-    pub position_clamped: u64,
-    /// Applied commands whose feedforward velocity was clamped to the speed limits.
-    pub velocity_clamped: u64,
-    /// Watchdog holds started after commands had been followed.
-    pub watchdog_holds: u64,
-    /// Commands dropped from a full delay line (expected 0).
-    pub delay_overflows: u64,
+impl SimArm {
+    /// The arm of `p` at its initial angles, at rest, holding.
+    pub fn new(p: &ArmParams) -> Self {
+        Self {
+            limits: p.limits(),
+            lag_time_constant_s: p.lag_time_constant_s,
+            q: p.initial_rad,
+            v: [0.0; MAX_JOINTS],
+            target: Target::Hold,
+        }
+    }
+
+    fn move_towards(&mut self, p: &[f64; MAX_JOINTS], v: &[f64; MAX_JOINTS], dt: f64) {
+        if !(dt.is_finite() && dt > 0.0) {
+            self.v = [0.0; MAX_JOINTS];
+            return;
+        }
+        let tau = self.lag_time_constant_s;
+        let decay = if tau > 0.0 { (-dt / tau).exp() } else { 0.0 };
+        let l = &self.limits;
+        for i in 0..l.joint_count {
+            let (lo, hi) = (l.min_rad[i], l.max_rad[i]);
+            let q = self.q[i];
+            let goal = if tau > 0.0 {
+                // Exact solution of q' = (p + v tau - q) / tau over dt.
+                let p_eff = p[i] + v[i] * tau;
+                p_eff + (q - p_eff) * decay
+            } else {
+                p[i]
+            };
+            let max_step = l.max_velocity_rad_s[i] * dt;
+            let next = (q + (goal - q).clamp(-max_step, max_step)).clamp(lo, hi);
+            self.v[i] = (next - q) / dt;
+            self.q[i] = next;
+        }
+    }
 }
 
-/// What the arm follows.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Target {
-    /// Nothing: watchdog hold (or no command yet).
-    None,
-    /// A `HOLD` command.
-    Hold,
-    /// Clamped target positions and feedforward velocities.
-    Move {
-        position_rad: [f64; MAX_JOINTS],
-        velocity_rad_s: [f64; MAX_JOINTS],
-    },
+impl Plant for SimArm {
+    fn limits(&self) -> &Limits {
+        &self.limits
+    }
+
+    fn command(&mut self, target: &Target) {
+        self.target = *target;
+    }
+
+    fn step(&mut self, _now_ns: u64, dt_s: f64) {
+        match self.target {
+            Target::Hold => self.v = [0.0; MAX_JOINTS],
+            Target::Move {
+                position_rad,
+                velocity_rad_s,
+            } => self.move_towards(&position_rad, &velocity_rad_s, dt_s),
+        }
+    }
+
+    fn position(&self) -> &[f64; MAX_JOINTS] {
+        &self.q
+    }
+
+    fn velocity(&self) -> &[f64; MAX_JOINTS] {
+        &self.v
+    }
+
+    fn stop(&mut self) {
+        self.target = Target::Hold;
+        self.v = [0.0; MAX_JOINTS];
+    }
 }
 
-/// The simulated arm's state and dynamics.
+/// The simulated arm behind the interface's rules: [`SimArm`] in a
+/// [`pursuit_plant::Guarded`].
 #[derive(Debug, Clone)]
 pub struct ArmSim {
     p: ArmParams,
-    q: [f64; MAX_JOINTS],
-    v: [f64; MAX_JOINTS],
-    tracker: SequenceTracker,
-    ring: DelayRing,
-    target: Target,
-    /// Stamp of the newest valid command received, ns.
-    newest_stamp_ns: Option<u64>,
-    /// Echo of the last applied command (sequence, stamp).
-    applied: Option<(u64, u64)>,
-    watchdog_holding: bool,
-    position_clamped: bool,
-    velocity_clamped: bool,
-    last_refused: bool,
-    counters: ArmCounters,
+    inner: Guarded<SimArm>,
 }
 
 impl ArmSim {
     /// The arm at `p.initial_rad`, at rest, holding (no command yet).
     pub fn new(p: ArmParams) -> Self {
         Self {
-            q: p.initial_rad,
-            v: [0.0; MAX_JOINTS],
-            tracker: SequenceTracker::new(),
-            ring: DelayRing::new(p.delay_slots),
-            target: Target::None,
-            newest_stamp_ns: None,
-            applied: None,
-            watchdog_holding: true,
-            position_clamped: false,
-            velocity_clamped: false,
-            last_refused: false,
-            counters: ArmCounters::default(),
+            inner: Guarded::new(SimArm::new(&p), p.guard()),
             p,
         }
     }
@@ -236,191 +229,48 @@ impl ArmSim {
 
     /// Joint angles, rad (entries at and above the joint count are 0).
     pub fn position(&self) -> &[f64; MAX_JOINTS] {
-        &self.q
+        self.inner.plant().position()
     }
 
     /// Joint velocities over the last step, rad/s.
     pub fn velocity(&self) -> &[f64; MAX_JOINTS] {
-        &self.v
+        self.inner.plant().velocity()
     }
 
     /// Counters since start.
     pub fn counters(&self) -> &ArmCounters {
-        &self.counters
+        self.inner.counters()
     }
 
     /// `JOINT_STATE_*` flags now.
     pub fn flags(&self) -> u32 {
-        let mut f = 0;
-        if self.watchdog_holding {
-            f |= JOINT_STATE_HOLDING_WATCHDOG;
-        } else if self.target == Target::Hold {
-            f |= JOINT_STATE_HOLDING_REQUESTED;
-        }
-        if self.position_clamped {
-            f |= JOINT_STATE_POSITION_CLAMPED;
-        }
-        if self.velocity_clamped {
-            f |= JOINT_STATE_VELOCITY_CLAMPED;
-        }
-        if self.last_refused {
-            f |= JOINT_STATE_COMMAND_REFUSED;
-        }
-        f
+        self.inner.flags()
     }
 
-    /// Takes a received command: validates it (at `now_ns`) and queues it for
-    /// `transport_delay`. A refusal is counted and returned (the caller may log the
-    /// first of each reason); the previous command keeps applying.
+    /// Takes a received command ([`Guarded::offer`]).
     pub fn offer(&mut self, now_ns: u64, raw: &JointCommand) -> Result<(), Rejection> {
-        let checked = raw
-            .validate(now_ns, &self.p.validation, Some(self.p.joint_count))
-            .and_then(|c| self.tracker.accept(&c.header).map(|_| c));
-        match checked {
-            Ok(c) => {
-                self.last_refused = false;
-                self.counters.accepted += 1;
-                self.newest_stamp_ns = Some(c.header.stamp_ns);
-                let before = self.ring.dropped();
-                self.ring
-                    .push(now_ns.saturating_add(self.p.transport_delay_ns), c);
-                self.counters.delay_overflows += self.ring.dropped() - before;
-                Ok(())
-            }
-            Err(e) => {
-                self.last_refused = true;
-                self.counters.refused += 1;
-                let code = reason_code(e.reason());
-                self.counters.refused_by_reason[code] += 1;
-                Err(e)
-            }
-        }
+        self.inner.offer(now_ns, raw)
     }
 
-    /// Advances the arm by `dt` s to `now_ns`: watchdog, release of due commands,
-    /// motion towards the target.
+    /// Advances the arm by `dt` s to `now_ns` ([`Guarded::step`]).
     pub fn step(&mut self, now_ns: u64, dt: f64) {
-        let fresh = self
-            .newest_stamp_ns
-            .is_some_and(|s| now_ns.saturating_sub(s) <= self.p.watchdog_ns);
-        if !fresh {
-            if !self.watchdog_holding {
-                self.watchdog_holding = true;
-                self.counters.watchdog_holds += 1;
-            }
-            self.ring.clear();
-            self.target = Target::None;
-            self.position_clamped = false;
-            self.velocity_clamped = false;
-            self.v = [0.0; MAX_JOINTS];
-            return;
-        }
-        if let Some(c) = self.ring.pop_due(now_ns) {
-            self.apply(&c);
-            self.watchdog_holding = false;
-        }
-        match self.target {
-            Target::None | Target::Hold => self.v = [0.0; MAX_JOINTS],
-            Target::Move {
-                position_rad,
-                velocity_rad_s,
-            } => self.move_towards(&position_rad, &velocity_rad_s, dt),
-        }
+        self.inner.step(now_ns, dt);
     }
 
-    /// Holds still from now on (shutdown): zero velocity, `HOLDING_WATCHDOG`, pending
-    /// commands dropped.
+    /// Holds still from now on ([`Guarded::stop`]).
     pub fn stop(&mut self) {
-        self.ring.clear();
-        self.target = Target::None;
-        self.newest_stamp_ns = None;
-        self.watchdog_holding = true;
-        self.v = [0.0; MAX_JOINTS];
-    }
-
-    fn apply(&mut self, c: &ValidJointCommand) {
-        self.applied = Some((c.header.sequence, c.header.stamp_ns));
-        if c.hold {
-            self.target = Target::Hold;
-            self.position_clamped = false;
-            self.velocity_clamped = false;
-            return;
-        }
-        let mut pos = [0.0; MAX_JOINTS];
-        let mut vel = [0.0; MAX_JOINTS];
-        let (mut pc, mut vc) = (false, false);
-        for i in 0..self.p.joint_count {
-            let (lo, hi, vmax) = (
-                self.p.min_rad[i],
-                self.p.max_rad[i],
-                self.p.max_velocity_rad_s[i],
-            );
-            pos[i] = c.position_rad[i].clamp(lo, hi);
-            vel[i] = c.velocity_rad_s[i].clamp(-vmax, vmax);
-            pc |= pos[i] != c.position_rad[i];
-            vc |= vel[i] != c.velocity_rad_s[i];
-        }
-        self.position_clamped = pc;
-        self.velocity_clamped = vc;
-        self.counters.position_clamped += u64::from(pc);
-        self.counters.velocity_clamped += u64::from(vc);
-        self.target = Target::Move {
-            position_rad: pos,
-            velocity_rad_s: vel,
-        };
-    }
-
-    fn move_towards(&mut self, p: &[f64; MAX_JOINTS], v: &[f64; MAX_JOINTS], dt: f64) {
-        if !(dt.is_finite() && dt > 0.0) {
-            self.v = [0.0; MAX_JOINTS];
-            return;
-        }
-        let tau = self.p.lag_time_constant_s;
-        let decay = if tau > 0.0 { (-dt / tau).exp() } else { 0.0 };
-        for i in 0..self.p.joint_count {
-            let (lo, hi) = (self.p.min_rad[i], self.p.max_rad[i]);
-            let q = self.q[i];
-            let goal = if tau > 0.0 {
-                // Exact solution of q' = (p + v tau - q) / tau over dt.
-                let p_eff = p[i] + v[i] * tau;
-                p_eff + (q - p_eff) * decay
-            } else {
-                p[i]
-            };
-            let max_step = self.p.max_velocity_rad_s[i] * dt;
-            let next = (q + (goal - q).clamp(-max_step, max_step)).clamp(lo, hi);
-            self.v[i] = (next - q) / dt;
-            self.q[i] = next;
-        }
+        self.inner.stop();
     }
 
     /// The joint state to publish, with `header` (source, sequence, stamp).
     pub fn state(&self, header: Header) -> JointState {
-        let n = self.p.joint_count;
-        let mut s = JointState {
-            header,
-            joint_count: n as u32,
-            flags: self.flags(),
-            commands_refused: self.counters.refused,
-            watchdog_holds: self.counters.watchdog_holds,
-            ..JointState::default()
-        };
-        if let Some((seq, stamp)) = self.applied {
-            s.last_command_sequence = seq;
-            s.last_command_stamp_ns = stamp;
-        }
-        s.position_rad[..n].copy_from_slice(&self.q[..n]);
-        s.velocity_rad_s[..n].copy_from_slice(&self.v[..n]);
-        s.position_min_rad[..n].copy_from_slice(&self.p.min_rad[..n]);
-        s.position_max_rad[..n].copy_from_slice(&self.p.max_rad[..n]);
-        s.velocity_max_rad_s[..n].copy_from_slice(&self.p.max_velocity_rad_s[..n]);
-        s
+        self.inner.state(header)
     }
-}
 
-/// The reason's code (its index in `DaemonStatus::rejected`), always < 16.
-pub fn reason_code(r: RejectReason) -> usize {
-    (r as usize).min(15)
+    /// The arm for a [`pursuit_plant::PlantLoop`].
+    pub fn into_guarded(self) -> Guarded<SimArm> {
+        self.inner
+    }
 }
 
 #[cfg(test)]

@@ -10,14 +10,13 @@ use pursuit_core::scenario::Scenario;
 use pursuit_core::scene::Scene;
 use pursuit_core::sim::clearance;
 use pursuit_core::types::{Joints, MAX_OBSTACLES, Obstacle, Point, Pose, wrap_angle};
+use pursuit_interface::reject::REJECT_COUNTER_SLOTS;
 use pursuit_interface::scene_to_client::{
     EVAL_ARM_KNOWN, EVAL_CLEARANCE_VALID, EVAL_GRASPED, EVAL_IN_COLLISION,
 };
 use pursuit_interface::{
     Evaluation, JointState, MAX_OBSERVED_OBSTACLES, Rejection, SequenceTracker, ValidationParams,
 };
-
-use crate::arm::reason_code;
 
 /// A joint state taken for evaluation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,7 +65,7 @@ pub struct Evaluator {
     in_contact: [bool; MAX_OBSERVED_OBSTACLES],
     truth: [Obstacle; MAX_OBSTACLES],
     summary: EvalSummary,
-    refused_by_reason: [u64; 16],
+    refused_by_reason: [u64; REJECT_COUNTER_SLOTS],
 }
 
 impl Evaluator {
@@ -113,7 +112,7 @@ impl Evaluator {
                 collision_evaluations: 0,
                 refused: 0,
             },
-            refused_by_reason: [0; 16],
+            refused_by_reason: [0; REJECT_COUNTER_SLOTS],
         }
     }
 
@@ -143,14 +142,14 @@ impl Evaluator {
             }
             Err(e) => {
                 self.summary.refused += 1;
-                self.refused_by_reason[reason_code(e.reason())] += 1;
+                self.refused_by_reason[e.reason().index()] += 1;
                 Err(e)
             }
         }
     }
 
     /// Refusals by reason code; the caller logs the first of each.
-    pub fn refused_by_reason(&self) -> &[u64; 16] {
+    pub fn refused_by_reason(&self) -> &[u64; REJECT_COUNTER_SLOTS] {
         &self.refused_by_reason
     }
 

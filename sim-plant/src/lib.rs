@@ -20,20 +20,21 @@
 //! |---|---|
 //! | [`config`] | `config/plant.toml`: keys, defaults, ranges |
 //! | [`scenario`] | `--scenario NAME|FILE` |
-//! | [`arm`], [`delay`] | the arm's dynamics, watchdog and delay line (pure) |
+//! | [`arm`] | the arm's dynamics (pure), a `pursuit_plant::Plant` behind the plant library's `Guarded` |
 //! | [`scene`], [`evaluate`] | observations, ground truth, evaluation (pure) |
-//! | [`arm_half`], [`scene_half`] | the two threads |
+//! | [`arm_half`], [`scene_half`] | the two threads (the arm's is the plant library's `PlantLoop`) |
+//! | [`startup`] | what the halves report at start-up, why a run fails |
 //! | [`run`] | start-up, stop, shared-memory tidying (`pursuit_interface::cleanup`) |
 
 pub mod arm;
 pub mod arm_half;
 pub mod config;
-pub mod delay;
 pub mod evaluate;
 pub mod run;
 pub mod scenario;
 pub mod scene;
 pub mod scene_half;
+pub mod startup;
 
 pub use arm::{ArmParams, ArmSim};
 pub use config::PlantConfig;

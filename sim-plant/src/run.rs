@@ -16,19 +16,19 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use pursuit_core::arm::{ArmError, ArmModel};
+use pursuit_core::arm::ArmModel;
 use pursuit_core::scenario::Scenario;
 use pursuit_interface::cleanup::{self, Tidy};
-use pursuit_interface::{PrefixError, ServiceNames, transport};
+use pursuit_interface::{ServiceNames, transport};
 use pursuit_rt::cpus::{ProcessLayout, Role};
 use pursuit_rt::rt::RtReport;
-use pursuit_rt::timing::TimingError;
 
-use crate::arm::{ArmParams, ArmParamsError};
+use crate::arm::ArmParams;
 use crate::arm_half::{ArmHalf, ArmReport};
 use crate::config::PlantConfig;
-use crate::scene::{SceneError, SceneSim};
+use crate::scene::SceneSim;
 use crate::scene_half::{SceneHalf, SceneReport};
+pub use crate::startup::{Ready, RunError};
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -43,65 +43,6 @@ pub struct RunOptions {
     pub scene: bool,
     /// Stop after this long (from the end of start-up); `None`: until the stop flag.
     pub duration: Option<Duration>,
-}
-
-/// Why the plant could not run.
-#[derive(Debug, thiserror::Error)]
-pub enum RunError {
-    /// `--no-arm` and `--no-scene` together.
-    #[error("both halves are switched off (--no-arm and --no-scene): nothing to run")]
-    NothingToRun,
-    /// The prefix was refused.
-    #[error(transparent)]
-    Prefix(#[from] PrefixError),
-    /// iceoryx2 config, node, service or port.
-    #[error("{half}: {source}")]
-    Interface {
-        /// `arm`, `scene` or `config`.
-        half: &'static str,
-        /// What failed.
-        source: transport::InterfaceError,
-    },
-    /// The arm from the scenario.
-    #[error("arm: {0}")]
-    ArmParams(#[from] ArmParamsError),
-    /// The scene from the scenario.
-    #[error("scene: {0}")]
-    Scene(#[from] SceneError),
-    /// The true arm for the evaluation.
-    #[error("scene: true arm: {0}")]
-    TrueArm(ArmError),
-    /// A rate the periodic sleeper refused.
-    #[error("{half}: {source}")]
-    Rate {
-        /// `arm` or `scene`.
-        half: &'static str,
-        /// What was refused.
-        source: TimingError,
-    },
-    /// A thread could not start or panicked.
-    #[error("{half} thread: {reason}")]
-    Thread {
-        /// `arm` or `scene`.
-        half: &'static str,
-        /// What happened.
-        reason: String,
-    },
-}
-
-/// A half's start-up report.
-#[derive(Debug, Clone)]
-pub enum Ready {
-    /// The arm half runs; its thread's real-time setup.
-    Arm {
-        /// What `rt::apply` achieved.
-        rt: RtReport,
-    },
-    /// The scene half runs.
-    Scene {
-        /// Scene time 0, `CLOCK_MONOTONIC` ns.
-        start_ns: u64,
-    },
 }
 
 /// What a run did.

@@ -19,13 +19,15 @@ use std::sync::mpsc::Sender;
 
 use iceoryx2::prelude::{Config, ipc};
 use pursuit_core::arm::ArmModel;
+use pursuit_interface::cleanup::reclaim_with;
+use pursuit_interface::reject::FirstOfKind;
 use pursuit_interface::{GroundTruth, Header, JointState, Observation, ServiceNames, transport};
 use pursuit_rt::clock::monotonic_ns;
 use pursuit_rt::timing::Periodic;
 
 use crate::evaluate::{EvalSummary, Evaluator};
-use crate::run::{Ready, RunError};
 use crate::scene::SceneSim;
+use crate::startup::{Ready, RunError};
 
 /// iceoryx2 node name of the scene half.
 pub const SCENE_NODE: &str = "sim-plant-scene";
@@ -92,7 +94,7 @@ impl SceneHalf {
                 &self.config,
                 SCENE_NODE,
             ))?;
-            node.try_cleanup_dead_nodes();
+            reclaim_with(&node);
             let states = interface(transport::subscriber::<_, JointState>(&node, &self.names))?;
             let observations =
                 interface(transport::publisher::<_, Observation>(&node, &self.names))?;
@@ -129,7 +131,7 @@ impl SceneHalf {
             summary: evaluator.summary(),
             ipc_errors: 0,
         };
-        let mut logged = [false; 16];
+        let mut logged = FirstOfKind::new();
         let mut grasp_logged = false;
         let mut seq = 0u64;
         let mut now = start;
@@ -139,14 +141,12 @@ impl SceneHalf {
             // Every drained state is offered (a second publisher must not hide the
             // plant's); the clock after the receive: no stamp can be ahead of it.
             let received = states.for_each_new(|m| {
-                if let Err(e) = evaluator.offer_state(monotonic_ns(), m) {
-                    let code = crate::arm::reason_code(e.reason());
-                    if !logged[code] {
-                        logged[code] = true;
-                        tracing::warn!(
-                            "scene: joint state refused: {e} (first of this kind; further ones are counted)"
-                        );
-                    }
+                if let Err(e) = evaluator.offer_state(monotonic_ns(), m)
+                    && logged.first(e.reason())
+                {
+                    tracing::warn!(
+                        "scene: joint state refused: {e} (first of this kind; further ones are counted)"
+                    );
                 }
             });
             if let Err(e) = received {
@@ -176,7 +176,7 @@ impl SceneHalf {
             now = wake.woke_ns;
         }
         report.summary = evaluator.summary();
-        node.try_cleanup_dead_nodes();
+        reclaim_with(&node);
         drop(states);
         drop(observations);
         drop(truths);

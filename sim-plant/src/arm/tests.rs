@@ -1,6 +1,11 @@
 use super::*;
 use proptest::prelude::*;
+use pursuit_interface::RejectReason;
 use pursuit_interface::daemon_to_plant::COMMAND_HOLD;
+use pursuit_interface::plant_to_daemon::{
+    JOINT_STATE_COMMAND_REFUSED, JOINT_STATE_HOLDING_REQUESTED, JOINT_STATE_HOLDING_WATCHDOG,
+    JOINT_STATE_POSITION_CLAMPED, JOINT_STATE_VELOCITY_CLAMPED,
+};
 
 const MS: u64 = 1_000_000;
 const T0: u64 = 10_000 * MS;

@@ -26,8 +26,8 @@
 
 use std::path::{Path, PathBuf};
 
+use pursuit_rt::config::CpuChoice;
 use pursuit_rt::config::{RtSection, RtSettings, TomlError};
-use pursuit_rt::cpus::CpuChoice;
 use pursuit_rt::rt::RtConfig;
 use serde::Deserialize;
 

@@ -29,12 +29,13 @@ use crate::config::Settings;
 use crate::control::{ControlLogic, ControlLoop, ControlParams};
 use crate::planner::{PlannerSetup, run_planner_thread};
 use crate::scenario::Algorithm;
-use crate::shared::{Shared, event_channel};
-use crate::stats::{Metric, StatsCollector, StatsConfig, StatsSummary, stats_channels};
+use crate::shared::{EventSink, Shared, event_channel};
+use crate::stats::{Metric, StatsCollector, StatsConfig, StatsSummary, TickSink, stats_channels};
 use crate::status::{StatusSetup, run_status_thread};
+use pursuit_core::pipeline::PlanOutcome;
 use pursuit_rt::clock::monotonic_ns;
 use pursuit_rt::cpus::{ProcessLayout, Role};
-use pursuit_rt::handoff::handoff;
+use pursuit_rt::handoff::{self, handoff};
 use pursuit_rt::rt::{self, RtReport};
 use pursuit_rt::timing::Periodic;
 
@@ -83,27 +84,30 @@ fn join<T>(name: &'static str, h: JoinHandle<Result<T, DaemonError>>) -> Result<
         .map_err(|_| DaemonError::Panicked { thread: name })?
 }
 
-/// The control thread: ports, logic, real-time setup, the loop, the final hold.
-fn control_thread(
-    iox: Config,
+/// What the control thread needs.
+struct ControlSetup {
+    iceoryx2: Config,
     names: ServiceNames,
-    settings: Settings,
-    rt_config: rt::RtConfig,
+    rate_hz: f64,
+    rt: rt::RtConfig,
     algorithm: Algorithm,
-    logic_parts: (ControlParams, crate::shared::EventSink),
-    plans: pursuit_rt::handoff::Reader<pursuit_core::pipeline::PlanOutcome>,
-    sink: crate::stats::TickSink,
+    params: ControlParams,
+    events: EventSink,
+    plans: handoff::Reader<PlanOutcome>,
+    sink: TickSink,
     shared: Arc<Shared>,
-) -> Result<(), DaemonError> {
-    let node = open_node::<ipc::Service>(&iox, "pursuitd-control")
+}
+
+/// The control thread: ports, logic, real-time setup, the loop, the final hold.
+fn control_thread(s: ControlSetup) -> Result<(), DaemonError> {
+    let node = open_node::<ipc::Service>(&s.iceoryx2, "pursuitd-control")
         .map_err(|e| DaemonError::ipc("control thread", e))?;
-    let (params, events) = logic_parts;
-    let logic = ControlLogic::new(params, algorithm.guidance(), shared.clone(), events);
-    let mut control = ControlLoop::new(node, &names, logic, plans, sink, shared.clone())
+    let logic = ControlLogic::new(s.params, s.algorithm.guidance(), s.shared.clone(), s.events);
+    let mut control = ControlLoop::new(node, &s.names, logic, s.plans, s.sink, s.shared.clone())
         .map_err(|e| DaemonError::ipc("control thread", e))?;
-    let mut periodic = Periodic::new(settings.rate_hz)?;
-    let report = rt::apply(&rt_config);
-    let _ = shared.rt.set(report);
+    let mut periodic = Periodic::new(s.rate_hz)?;
+    let report = rt::apply(&s.rt);
+    let _ = s.shared.rt.set(report);
     // From here on the control thread's small allocations (iceoryx2's per-send box)
     // come from the fixed pool, not malloc; set-up above used malloc.
     pursuit_rt::tick_pool::enable_for_current_thread();
@@ -111,6 +115,139 @@ fn control_thread(
     pursuit_rt::tick_pool::disable_for_current_thread();
     control.send_final_hold();
     Ok(())
+}
+
+/// What every thread is built from.
+struct Start<'a> {
+    iceoryx2: &'a Config,
+    names: &'a ServiceNames,
+    settings: &'a Settings,
+    algorithm: &'a Algorithm,
+    shared: &'a Arc<Shared>,
+    /// The control thread's real-time setup, pinned to its CPUs.
+    rt: rt::RtConfig,
+    /// When the daemon started, monotonic ns.
+    started_ns: u64,
+}
+
+type Handle<T> = JoinHandle<Result<T, DaemonError>>;
+
+/// The daemon's three threads, spawned in the order of the module docs.
+struct Threads {
+    status: Handle<StatsCollector>,
+    planner: Handle<()>,
+    control: Handle<()>,
+}
+
+impl Threads {
+    /// Spawns status, planner and control; if one cannot start, stops and joins the
+    /// ones already running.
+    fn spawn(s: &Start) -> Result<Self, DaemonError> {
+        let validation = ValidationParams::default();
+        let (tick_sink, planner_sink, collector) = stats_channels(&StatsConfig::default())?;
+        let (events_tx, events_rx) = event_channel();
+        let (plan_tx, plan_rx) = handoff();
+        let status_setup = StatusSetup {
+            iceoryx2: s.iceoryx2.clone(),
+            names: s.names.clone(),
+            shared: s.shared.clone(),
+            collector,
+            events: events_rx,
+            status_rate_hz: s.settings.status_rate_hz,
+            rate_hz: s.settings.rate_hz,
+            joints: s.algorithm.joints(),
+            validation,
+            started_ns: s.started_ns,
+        };
+        let status = spawn("status", s.shared, move || run_status_thread(status_setup))?;
+        let planner_setup = PlannerSetup {
+            iceoryx2: s.iceoryx2.clone(),
+            names: s.names.clone(),
+            algorithm: s.algorithm.clone(),
+            rate_hz: s.settings.planner_rate_hz,
+            validation,
+            plans: plan_tx,
+            sink: planner_sink,
+            shared: s.shared.clone(),
+        };
+        let planner = match spawn("planner", s.shared, move || {
+            run_planner_thread(planner_setup)
+        }) {
+            Ok(h) => h,
+            Err(e) => {
+                s.shared.request_stop();
+                let _ = join("status", status);
+                return Err(e);
+            }
+        };
+        let control_setup = ControlSetup {
+            iceoryx2: s.iceoryx2.clone(),
+            names: s.names.clone(),
+            rate_hz: s.settings.rate_hz,
+            rt: s.rt.clone(),
+            algorithm: s.algorithm.clone(),
+            params: ControlParams {
+                joints: s.algorithm.joints(),
+                dt_s: 1.0 / s.settings.rate_hz,
+                plant_timeout_ns: s.settings.plant_timeout_ns,
+                observation_stale_ns: s.settings.observation_stale_ns,
+                validation,
+                source_id: std::process::id(),
+                started_ns: s.started_ns,
+            },
+            events: events_tx,
+            plans: plan_rx,
+            sink: tick_sink,
+            shared: s.shared.clone(),
+        };
+        let control = match spawn("control", s.shared, move || control_thread(control_setup)) {
+            Ok(h) => h,
+            Err(e) => {
+                s.shared.request_stop();
+                let _ = join("planner", planner);
+                let _ = join("status", status);
+                return Err(e);
+            }
+        };
+        Ok(Self {
+            status,
+            planner,
+            control,
+        })
+    }
+
+    /// Whether a thread has ended (a failing thread has asked for a stop).
+    fn any_finished(&self) -> bool {
+        self.control.is_finished() || self.planner.is_finished() || self.status.is_finished()
+    }
+
+    /// Joins the control thread, stops the CPU layout's keep-awake spinner, joins the
+    /// planner and the status thread; returns the statistics.
+    fn join(self, layout: ProcessLayout) -> Result<StatsCollector, DaemonError> {
+        let control = join("control", self.control);
+        drop(layout);
+        let planner = join("planner", self.planner);
+        let collector = join("status", self.status)?;
+        control?;
+        planner?;
+        Ok(collector)
+    }
+}
+
+/// Sleeps until a stop is requested, `duration` has passed or a thread ended.
+fn wait_for_stop(shared: &Shared, threads: &Threads, duration: Option<Duration>) {
+    let deadline = duration.map(|d| Instant::now() + d);
+    while !shared.stopping() {
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            info!("duration reached");
+            break;
+        }
+        if threads.any_finished() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    shared.request_stop();
 }
 
 /// Runs the daemon until `shared` asks for a stop (or `duration` passed).
@@ -132,7 +269,6 @@ pub fn run(
         &settings.process_cpus,
         settings.keep_awake,
     );
-    let rt_config = layout.pin(&settings.rt);
     let c = cleanup::reclaim_dead_nodes(&iox, "pursuitd-cleanup")
         .map_err(|e| DaemonError::ipc("start-up cleanup", e))?;
     if c.cleaned > 0 || c.failed > 0 {
@@ -141,88 +277,15 @@ pub fn run(
             c.cleaned, c.failed, settings.prefix
         );
     }
-    let validation = ValidationParams::default();
-    let (tick_sink, planner_sink, collector) = stats_channels(&StatsConfig::default())?;
-    let (events_tx, events_rx) = event_channel();
-    let (plan_tx, plan_rx) = handoff();
-
-    let status = {
-        let setup = StatusSetup {
-            iceoryx2: iox.clone(),
-            names: names.clone(),
-            shared: shared.clone(),
-            collector,
-            events: events_rx,
-            status_rate_hz: settings.status_rate_hz,
-            rate_hz: settings.rate_hz,
-            joints: algorithm.joints(),
-            validation,
-            started_ns,
-        };
-        spawn("status", &shared, move || run_status_thread(setup))?
-    };
-    let planner = {
-        let setup = PlannerSetup {
-            iceoryx2: iox.clone(),
-            names: names.clone(),
-            algorithm: algorithm.clone(),
-            rate_hz: settings.planner_rate_hz,
-            validation,
-            plans: plan_tx,
-            sink: planner_sink,
-            shared: shared.clone(),
-        };
-        spawn("planner", &shared, move || run_planner_thread(setup))
-    };
-    let planner = match planner {
-        Ok(h) => h,
-        Err(e) => {
-            shared.request_stop();
-            let _ = join("status", status);
-            return Err(e);
-        }
-    };
-    let control = {
-        let params = ControlParams {
-            joints: algorithm.joints(),
-            dt_s: 1.0 / settings.rate_hz,
-            plant_timeout_ns: settings.plant_timeout_ns,
-            observation_stale_ns: settings.observation_stale_ns,
-            validation,
-            source_id: std::process::id(),
-            started_ns,
-        };
-        let (iox, names, settings, alg, sh, rt_config) = (
-            iox.clone(),
-            names.clone(),
-            settings.clone(),
-            algorithm.clone(),
-            shared.clone(),
-            rt_config.clone(),
-        );
-        spawn("control", &shared, move || {
-            control_thread(
-                iox,
-                names,
-                settings,
-                rt_config,
-                alg,
-                (params, events_tx),
-                plan_rx,
-                tick_sink,
-                sh,
-            )
-        })
-    };
-    let control = match control {
-        Ok(h) => h,
-        Err(e) => {
-            shared.request_stop();
-            let _ = join("planner", planner);
-            let _ = join("status", status);
-            return Err(e);
-        }
-    };
+    let threads = Threads::spawn(&Start {
+        iceoryx2: &iox,
+        names: &names,
+        settings,
+        algorithm,
+        shared: &shared,
+        rt: layout.pin(&settings.rt),
+        started_ns,
+    })?;
     info!(
         "pursuitd {} running: prefix {:?}, scenario {}, {} Hz, pid {}",
         env!("CARGO_PKG_VERSION"),
@@ -231,31 +294,10 @@ pub fn run(
         settings.rate_hz,
         std::process::id()
     );
-
-    let deadline = duration.map(|d| Instant::now() + d);
-    while !shared.stopping() {
-        if deadline.is_some_and(|d| Instant::now() >= d) {
-            info!("duration reached");
-            shared.request_stop();
-            break;
-        }
-        if control.is_finished() || planner.is_finished() || status.is_finished() {
-            shared.request_stop();
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    wait_for_stop(&shared, &threads, duration);
     info!("stopping");
-    shared.request_stop();
-    let control_result = join("control", control);
-    drop(layout);
-    let planner_result = join("planner", planner);
-    let collector = join("status", status)?;
-    control_result?;
-    planner_result?;
-
+    let collector = threads.join(layout)?;
     let summary = collector.summary();
-    let rt = shared.rt.get().cloned();
     let files = match &settings.stats_dir {
         Some(dir) => write_stats(dir, &collector, &summary, settings, algorithm, &shared)?,
         None => Vec::new(),
@@ -265,12 +307,11 @@ pub fn run(
         Some(_) => warn!("shared memory of prefix {:?}: {tidy}", settings.prefix),
         None => info!("shared memory: {tidy}"),
     }
-    let shm_removed = tidy.removed;
     Ok(RunReport {
         summary,
         files,
-        rt,
-        shm_removed,
+        rt: shared.rt.get().cloned(),
+        shm_removed: tidy.removed,
     })
 }
 

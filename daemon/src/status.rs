@@ -16,6 +16,7 @@ use iceoryx2::prelude::*;
 use pursuit_interface::daemon_to_client::{
     LATENCY_SLOTS, STATUS_RT_FIFO, STATUS_RT_MLOCK, STATUS_RT_PINNED,
 };
+use pursuit_interface::reject::FirstOfKind;
 use pursuit_interface::{
     ControlCommand, ControlRequest, DaemonStatus, Header, LatencySummary, SequenceTracker,
     ServiceNames, Topic, ValidationParams, open_node, publisher, subscriber,
@@ -171,7 +172,7 @@ pub fn run_status_thread(mut s: StatusSetup) -> Result<StatsCollector, DaemonErr
     let mut last_error = String::new();
     let mut rt_logged = false;
     let mut control_seq = SequenceTracker::new();
-    let mut control_rejections_logged = [false; 16];
+    let mut control_rejections_logged = FirstOfKind::new();
     let mut summary = s.collector.summary();
     let mut stop_seen: Option<Instant> = None;
 
@@ -215,9 +216,7 @@ pub fn run_status_thread(mut s: StatusSetup) -> Result<StatsCollector, DaemonErr
                     }
                     Err(rej) => {
                         s.shared.count_rejection(rej.reason());
-                        let seen = &mut control_rejections_logged[rej.reason().index()];
-                        if !*seen {
-                            *seen = true;
+                        if control_rejections_logged.first(rej.reason()) {
                             let e = Event::Rejected {
                                 topic: Topic::Control,
                                 rejection: rej,

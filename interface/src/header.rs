@@ -2,8 +2,11 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
-use crate::PROTOCOL_VERSION;
 use crate::wire::Reader;
+
+/// Wire protocol version; every header carries it and receivers refuse any other.
+/// Any change of a message layout, meaning or type name increments it.
+pub const PROTOCOL_VERSION: u32 = 1;
 
 /// The first 24 bytes of every message.
 ///

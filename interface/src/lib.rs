@@ -32,6 +32,7 @@ pub mod client_to_daemon;
 pub mod daemon_to_client;
 pub mod daemon_to_plant;
 pub mod header;
+pub mod message;
 pub mod names;
 pub mod plant_to_daemon;
 pub mod reject;
@@ -46,7 +47,8 @@ mod wire;
 pub use client_to_daemon::{ControlCommand, ControlRequest};
 pub use daemon_to_client::{DaemonStatus, LatencyMetric, LatencySummary, Phase};
 pub use daemon_to_plant::{JointCommand, ValidJointCommand};
-pub use header::Header;
+pub use header::{Header, PROTOCOL_VERSION};
+pub use message::{MAX_JOINTS, MAX_OBSERVED_OBSTACLES, Message};
 pub use names::{DEFAULT_PREFIX, PrefixError, ServiceNames, Topic};
 pub use plant_to_daemon::{CommandEcho, JointLimit, JointState, ValidJointState};
 pub use reject::{RejectReason, Rejection};
@@ -59,27 +61,3 @@ pub use transport::{
     open_service, publisher, subscriber,
 };
 pub use validate::ValidationParams;
-
-/// Wire protocol version; every header carries it and receivers refuse any other.
-/// Any change of a message layout, meaning or type name increments it.
-pub const PROTOCOL_VERSION: u32 = 1;
-/// Joint slots in `JointState` and `JointCommand`.
-pub const MAX_JOINTS: usize = 12;
-/// Obstacle slots in `Observation` and `GroundTruth`.
-pub const MAX_OBSERVED_OBSTACLES: usize = 32;
-
-/// What every message type offers.
-pub trait Message:
-    iceoryx2::prelude::ZeroCopySend + Copy + core::fmt::Debug + Send + 'static
-{
-    /// The topic it travels on.
-    const TOPIC: Topic;
-    /// `size_of::<Self>()`, as documented.
-    const SIZE: usize;
-    /// Its header.
-    fn header(&self) -> &Header;
-    /// Decodes `bytes` (exactly [`Self::SIZE`] of them, native byte order) field by
-    /// field at the documented offsets; `None` for another length. Safe for any
-    /// content; the result is not validated.
-    fn from_bytes(bytes: &[u8]) -> Option<Self>;
-}

@@ -5,8 +5,8 @@
 //! It never allocates and never panics, whatever the bytes (the proptests feed it
 //! arbitrary ones).
 
-use crate::PROTOCOL_VERSION;
 use crate::header::Header;
+use crate::header::PROTOCOL_VERSION;
 use crate::reject::Rejection;
 
 /// Ranges a receiver accepts. Values outside are refused, never clamped: a plant or

@@ -21,13 +21,71 @@
 use std::fmt;
 
 use serde::Deserialize;
-use serde::de::{self, Deserializer, Unexpected, Visitor};
+use serde::de::{self, Deserializer, SeqAccess, Unexpected, Visitor};
 
-use crate::cpus::CpuChoice;
 use crate::rt::{FIFO_MAX_PRIORITY, FIFO_MIN_PRIORITY, RtConfig};
 
 /// Largest timer slack `[rt] timer_slack_ns` accepts, ns (10 ms).
 pub const MAX_TIMER_SLACK_NS: u64 = 10_000_000;
+
+/// Largest CPU number accepted in a CPU list (the size of a Linux CPU set).
+pub const MAX_CPU: usize = 1023;
+
+/// A CPU setting as written in a config file: `"auto"`, `"none"` or a list such
+/// as `[1]`.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum CpuChoice {
+    /// Decided at start-up from the CPUs the process may use (see [`Layout::auto`]).
+    #[default]
+    Auto,
+    /// No pinning.
+    None,
+    /// Exactly these CPUs.
+    List(Vec<usize>),
+}
+
+impl CpuChoice {
+    /// Checks a list: non-empty, each CPU at most [`MAX_CPU`]. Returns the reason.
+    pub fn check(&self) -> Result<(), String> {
+        match self {
+            Self::List(l) if l.is_empty() => {
+                Err("an empty list pins to nothing; write \"none\" for no pinning".into())
+            }
+            Self::List(l) => match l.iter().find(|&&c| c > MAX_CPU) {
+                Some(c) => Err(format!("CPU {c} is above {MAX_CPU}")),
+                None => Ok(()),
+            },
+            _ => Ok(()),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for CpuChoice {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = CpuChoice;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("\"auto\", \"none\" or a list of CPU numbers such as [1]")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<CpuChoice, E> {
+                match v {
+                    "auto" => Ok(CpuChoice::Auto),
+                    "none" => Ok(CpuChoice::None),
+                    _ => Err(E::invalid_value(de::Unexpected::Str(v), &self)),
+                }
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<CpuChoice, A::Error> {
+                let mut l = Vec::new();
+                while let Some(c) = seq.next_element::<usize>()? {
+                    l.push(c);
+                }
+                Ok(CpuChoice::List(l))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
 
 /// `rt.fifo_priority` as written: a `SCHED_FIFO` priority or `"none"` (stay
 /// `SCHED_OTHER`).
@@ -351,6 +409,41 @@ pub fn key_at(text: &str, offset: usize) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[derive(Debug, Deserialize)]
+    struct T {
+        cpus: CpuChoice,
+    }
+
+    fn parse_cpus(s: &str) -> Result<CpuChoice, String> {
+        toml::from_str::<T>(s)
+            .map(|t| t.cpus)
+            .map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn parses_words_and_lists_and_names_what_it_expected() {
+        assert_eq!(parse_cpus("cpus = \"auto\""), Ok(CpuChoice::Auto));
+        assert_eq!(parse_cpus("cpus = \"none\""), Ok(CpuChoice::None));
+        assert_eq!(parse_cpus("cpus = [1, 3]"), Ok(CpuChoice::List(vec![1, 3])));
+        for bad in [
+            "cpus = \"all\"",
+            "cpus = 1",
+            "cpus = [-1]",
+            "cpus = [\"a\"]",
+        ] {
+            let e = parse_cpus(bad).expect_err(bad);
+            assert!(!e.is_empty(), "{bad}");
+        }
+        assert!(
+            parse_cpus("cpus = \"all\"")
+                .expect_err("word")
+                .contains("\"auto\", \"none\"")
+        );
+        assert!(CpuChoice::List(vec![]).check().is_err());
+        assert!(CpuChoice::List(vec![MAX_CPU + 1]).check().is_err());
+        assert!(CpuChoice::List(vec![0, MAX_CPU]).check().is_ok());
+    }
 
     #[derive(Debug, Deserialize)]
     #[serde(deny_unknown_fields)]

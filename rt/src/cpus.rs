@@ -21,75 +21,12 @@
 //! trick) gave the same tick figures but keeps *every* CPU polling and tripled the
 //! missed deadlines there, so it is not used.
 
-use std::fmt;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
 
-use serde::Deserialize;
-use serde::de::{self, Deserializer, SeqAccess, Visitor};
-
-use crate::config::RtSettings;
+use crate::config::{CpuChoice, RtSettings};
 use crate::rt::{self, RtConfig, RtError};
-
-/// Largest CPU number accepted in a CPU list (the size of a Linux CPU set).
-pub const MAX_CPU: usize = 1023;
-
-/// A CPU setting as written in a config file: `"auto"`, `"none"` or a list such
-/// as `[1]`.
-#[derive(Debug, Clone, PartialEq, Eq, Default)]
-pub enum CpuChoice {
-    /// Decided at start-up from the CPUs the process may use (see [`Layout::auto`]).
-    #[default]
-    Auto,
-    /// No pinning.
-    None,
-    /// Exactly these CPUs.
-    List(Vec<usize>),
-}
-
-impl CpuChoice {
-    /// Checks a list: non-empty, each CPU at most [`MAX_CPU`]. Returns the reason.
-    pub fn check(&self) -> Result<(), String> {
-        match self {
-            Self::List(l) if l.is_empty() => {
-                Err("an empty list pins to nothing; write \"none\" for no pinning".into())
-            }
-            Self::List(l) => match l.iter().find(|&&c| c > MAX_CPU) {
-                Some(c) => Err(format!("CPU {c} is above {MAX_CPU}")),
-                None => Ok(()),
-            },
-            _ => Ok(()),
-        }
-    }
-}
-
-impl<'de> Deserialize<'de> for CpuChoice {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = CpuChoice;
-            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str("\"auto\", \"none\" or a list of CPU numbers such as [1]")
-            }
-            fn visit_str<E: de::Error>(self, v: &str) -> Result<CpuChoice, E> {
-                match v {
-                    "auto" => Ok(CpuChoice::Auto),
-                    "none" => Ok(CpuChoice::None),
-                    _ => Err(E::invalid_value(de::Unexpected::Str(v), &self)),
-                }
-            }
-            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<CpuChoice, A::Error> {
-                let mut l = Vec::new();
-                while let Some(c) = seq.next_element::<usize>()? {
-                    l.push(c);
-                }
-                Ok(CpuChoice::List(l))
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
 
 /// The CPUs of one process's threads: its real-time thread and all the others.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -395,41 +332,6 @@ mod tests {
         );
         assert_eq!(Layout::peer_process(&CpuChoice::Auto, &[0]), None);
         assert_eq!(Layout::peer_process(&CpuChoice::None, &[0, 1]), None);
-    }
-
-    #[derive(Debug, Deserialize)]
-    struct T {
-        cpus: CpuChoice,
-    }
-
-    fn parse(s: &str) -> Result<CpuChoice, String> {
-        toml::from_str::<T>(s)
-            .map(|t| t.cpus)
-            .map_err(|e| e.to_string())
-    }
-
-    #[test]
-    fn parses_words_and_lists_and_names_what_it_expected() {
-        assert_eq!(parse("cpus = \"auto\""), Ok(CpuChoice::Auto));
-        assert_eq!(parse("cpus = \"none\""), Ok(CpuChoice::None));
-        assert_eq!(parse("cpus = [1, 3]"), Ok(CpuChoice::List(vec![1, 3])));
-        for bad in [
-            "cpus = \"all\"",
-            "cpus = 1",
-            "cpus = [-1]",
-            "cpus = [\"a\"]",
-        ] {
-            let e = parse(bad).expect_err(bad);
-            assert!(!e.is_empty(), "{bad}");
-        }
-        assert!(
-            parse("cpus = \"all\"")
-                .expect_err("word")
-                .contains("\"auto\", \"none\"")
-        );
-        assert!(CpuChoice::List(vec![]).check().is_err());
-        assert!(CpuChoice::List(vec![MAX_CPU + 1]).check().is_err());
-        assert!(CpuChoice::List(vec![0, MAX_CPU]).check().is_ok());
     }
 
     #[test]

@@ -346,7 +346,7 @@ pub fn execute(args: &RunArgs) -> Result<()> {
     // `rt.process_cpus = "auto"` rule), now that the children have started with the
     // full set: recording and drawing here must not cool that CPU's caches.
     // Best effort: a refused pin only leaves the client where it was.
-    let _ = pursuit_rt::cpus::pin_peer_process(&pursuit_rt::cpus::CpuChoice::Auto);
+    let _ = pursuit_rt::cpus::pin_peer_process(&pursuit_rt::config::CpuChoice::Auto);
     let mut rec = Recorder::new(arm, duration_s);
     let followed =
         wait_connected(&mut link, &mut kids, connect_timeout, &interrupted).and_then(|()| {

@@ -1,0 +1,26 @@
+//! What every message type offers ([`Message`]), and the fixed array sizes of the
+//! messages.
+
+use crate::header::Header;
+use crate::names::Topic;
+
+/// Joint slots in `JointState` and `JointCommand`.
+pub const MAX_JOINTS: usize = 12;
+/// Obstacle slots in `Observation` and `GroundTruth`.
+pub const MAX_OBSERVED_OBSTACLES: usize = 32;
+
+/// What every message type offers.
+pub trait Message:
+    iceoryx2::prelude::ZeroCopySend + Copy + core::fmt::Debug + Send + 'static
+{
+    /// The topic it travels on.
+    const TOPIC: Topic;
+    /// `size_of::<Self>()`, as documented.
+    const SIZE: usize;
+    /// Its header.
+    fn header(&self) -> &Header;
+    /// Decodes `bytes` (exactly [`Self::SIZE`] of them, native byte order) field by
+    /// field at the documented offsets; `None` for another length. Safe for any
+    /// content; the result is not validated.
+    fn from_bytes(bytes: &[u8]) -> Option<Self>;
+}

@@ -41,7 +41,8 @@ fn good_file_gives_k_points() {
     let dir = TempDir::new("good");
     let input = dir.write("line.csv", &line_csv(40));
     for mode in PredictMode::ALL {
-        let out = pursuit_client::predict_cmd::run(&input, 7, mode, 1.0, 40.0).expect("predicts");
+        let out = pursuit_client::reproduction::predict::run(&input, 7, mode, 1.0, 40.0)
+            .expect("predicts");
         let lines: Vec<&str> = out.lines().collect();
         assert_eq!(lines[0], "x,y");
         assert_eq!(lines.len(), 8, "{mode}");
@@ -63,7 +64,7 @@ fn bad_number_names_the_line() {
     let mut text = line_csv(10);
     text = text.replace("25,25", "25,2x5"); // data line 6 -> file line 7
     let input = dir.write("bad.csv", &text);
-    let e = pursuit_client::predict_cmd::run(&input, 5, PredictMode::Best, 1.0, 40.0)
+    let e = pursuit_client::reproduction::predict::run(&input, 5, PredictMode::Best, 1.0, 40.0)
         .expect_err("bad number");
     let msg = format!("{e:#}");
     assert!(msg.contains("line 7"), "{msg}");
@@ -75,7 +76,7 @@ fn bad_number_names_the_line() {
 fn missing_file_is_named() {
     let dir = TempDir::new("missing");
     let input = dir.0.join("nope.csv");
-    let e = pursuit_client::predict_cmd::run(&input, 5, PredictMode::Best, 1.0, 40.0)
+    let e = pursuit_client::reproduction::predict::run(&input, 5, PredictMode::Best, 1.0, 40.0)
         .expect_err("missing file");
     assert!(format!("{e:#}").contains("nope.csv"), "{e:#}");
 }
@@ -85,7 +86,8 @@ fn bad_flags_and_too_few_points_are_refused() {
     let dir = TempDir::new("flags");
     let input = dir.write("two.csv", "0,0\n1,1\n");
     let run = |k, mode, dx, cutoff| {
-        pursuit_client::predict_cmd::run(&input, k, mode, dx, cutoff).map_err(|e| format!("{e:#}"))
+        pursuit_client::reproduction::predict::run(&input, k, mode, dx, cutoff)
+            .map_err(|e| format!("{e:#}"))
     };
     assert!(
         run(0, PredictMode::Best, 1.0, 40.0)

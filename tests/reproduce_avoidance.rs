@@ -1,6 +1,6 @@
 //! Simulation 4.2 (Fig. 10), rerun through `pursuit reproduce avoidance`'s own code.
 
-use pursuit_client::reproduce::avoidance;
+use pursuit_client::reproduction::avoidance;
 
 const D_MIN_MM: f64 = 30.0;
 

@@ -1,7 +1,7 @@
 //! Simulation 1 (Fig. 3), Fig. 11 and Simulation 2 (Fig. 4), rerun through
 //! `pursuit reproduce controller` / `jacobian-error`'s own code.
 
-use pursuit_client::reproduce::{controller, jacobian};
+use pursuit_client::reproduction::{controller, jacobian};
 
 #[test]
 fn virtual_controller_reaches_1mm_at_least_30_percent_sooner() {

@@ -26,7 +26,7 @@ fn ssi(r: &Value) -> (f64, f64) {
 
 #[test]
 fn prediction_reproduces_table_3_and_best_mode_beats_it() {
-    let section = pursuit_client::reproduce::prediction::run(None).expect("runs");
+    let section = pursuit_client::reproduction::prediction::run(None).expect("runs");
     assert_eq!(section.name, "prediction");
     assert!(section.figures.is_empty());
     let rows = section.rows.as_array().expect("rows are an array");
@@ -77,7 +77,7 @@ fn prediction_reproduces_table_3_and_best_mode_beats_it() {
 
 #[test]
 fn closest_sigma_is_on_the_grid() {
-    use pursuit_client::reproduce::prediction::{SIGMA_GRID_MM, closest_sigma};
+    use pursuit_client::reproduction::prediction::{SIGMA_GRID_MM, closest_sigma};
     let c = closest_sigma().expect("runs");
     assert!(SIGMA_GRID_MM.contains(&c.sigma_mm));
     assert!(c.rms_gap.is_finite() && c.rms_gap < 0.01, "{c:?}");

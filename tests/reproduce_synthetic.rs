@@ -1,6 +1,6 @@
 //! Simulation 4.4 (Fig. 12), rerun through `pursuit reproduce synthetic`'s own code.
 
-use pursuit_client::reproduce::synthetic;
+use pursuit_client::reproduction::synthetic;
 
 #[test]
 fn prediction_and_planning_grasp_where_the_direct_path_fails() {

@@ -20,14 +20,14 @@ fn run_grasps_like_the_offline_reproduction() {
     let v: serde_json::Value =
         serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("run --json: {e}: {stdout}"));
 
-    let offline = pursuit_client::reproduce::synthetic::rows().expect("offline rows");
+    let offline = pursuit_client::reproduction::synthetic::rows().expect("offline rows");
     let want = offline
         .iter()
         .find(|r| r.prediction)
         .expect("row with prediction");
     let want_t = want.result.t_grasp_s.expect("offline grasp");
     let want_path =
-        pursuit_client::reproduce::synthetic::path_name(&want.result).expect("offline path");
+        pursuit_client::reproduction::synthetic::path_name(&want.result).expect("offline path");
 
     assert_eq!(v["grasped"], true, "not grasped: {v}");
     let t = v["t_grasp_s"].as_f64().expect("t_grasp_s");

@@ -1,10 +1,10 @@
 //! Criterion: one control tick at 4 obstacles, ours (`Tracker::tick`) against the
 //! naive tick (heap `DMatrix`, SVD pseudo-inverse, dense projector), on the
-//! closed-loop scene of `pursuit bench` (`pursuit_client::bench::tick::TickScene`).
+//! closed-loop scene of `pursuit bench` (`pursuit_client::measurement::tick::TickScene`).
 //! Run: `cargo bench -p pursuit-client --bench tick`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use pursuit_client::bench::tick::{DT, TickScene};
+use pursuit_client::measurement::tick::{DT, TickScene};
 use std::hint::black_box;
 
 fn ticks(c: &mut Criterion) {

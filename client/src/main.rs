@@ -2,7 +2,9 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use pursuit_client::{bench, check_plant, predict_cmd, reproduce, run, status, stop};
+use pursuit_client::measurement;
+use pursuit_client::operations::{check_plant, run, status, stop};
+use pursuit_client::reproduction::{self, predict};
 use pursuit_rt::errors::chain_text;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -24,7 +26,7 @@ enum Command {
     Reproduce {
         /// Which simulation.
         #[arg(value_enum)]
-        what: reproduce::Which,
+        what: reproduction::Which,
         /// Print one JSON object (keys: the sections run) instead of tables.
         #[arg(long)]
         json: bool,
@@ -33,7 +35,7 @@ enum Command {
         out: Option<PathBuf>,
     },
     /// Predict the path of a body from observed points (CSV `x,y` per line).
-    Predict(predict_cmd::PredictArgs),
+    Predict(predict::PredictArgs),
     /// Start pursuitd and sim-plant, follow the run to the grasp, stop them, write a run directory.
     ///
     /// The binaries are taken from the directory of this executable (or $PURSUIT_BIN_DIR).
@@ -43,12 +45,12 @@ enum Command {
     /// Ask the running daemon to stop, and wait until it has.
     Stop(stop::StopArgs),
     /// Measure tick, wake-up, IPC and planner figures against this machine's floor and the alternatives.
-    Bench(bench::BenchArgs),
+    Bench(measurement::BenchArgs),
     /// Check the plant attached to a prefix against docs/interface.md, clause by clause (no daemon may run).
     CheckPlant(check_plant::CheckPlantArgs),
     /// The echo peer of `pursuit bench` (started by it).
     #[command(hide = true)]
-    BenchPeer(bench::peer::PeerArgs),
+    BenchPeer(measurement::peer::PeerArgs),
 }
 
 fn main() -> ExitCode {
@@ -64,11 +66,11 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Reproduce { what, json, out } => {
-            let sections = reproduce::run(what, out.as_deref())?;
+            let sections = reproduction::run(what, out.as_deref())?;
             if json {
                 println!(
                     "{}",
-                    serde_json::to_string_pretty(&reproduce::to_json(&sections))?
+                    serde_json::to_string_pretty(&reproduction::to_json(&sections))?
                 );
             } else {
                 for s in &sections {
@@ -82,7 +84,7 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Predict(args) => {
-            print!("{}", predict_cmd::execute(&args)?);
+            print!("{}", predict::execute(&args)?);
             Ok(())
         }
         Command::Run(args) => run::execute(&args),
@@ -91,8 +93,8 @@ fn run(cli: Cli) -> Result<()> {
             println!("{}", stop::execute(&args)?);
             Ok(())
         }
-        Command::Bench(args) => bench::execute(&args),
+        Command::Bench(args) => measurement::execute(&args),
         Command::CheckPlant(args) => check_plant::execute(&args),
-        Command::BenchPeer(args) => bench::peer::execute(&args),
+        Command::BenchPeer(args) => measurement::peer::execute(&args),
     }
 }

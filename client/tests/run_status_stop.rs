@@ -7,7 +7,7 @@ mod common;
 use std::path::Path;
 
 use common::*;
-use pursuit_client::stop::pid_alive;
+use pursuit_client::operations::stop::pid_alive;
 use pursuit_interface::{DaemonStatus, Phase};
 
 fn json(o: &std::process::Output) -> serde_json::Value {

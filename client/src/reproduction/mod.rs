@@ -1,30 +1,35 @@
-//! `pursuit reproduce`: reruns the paper's simulations, prints our figures beside
-//! the paper's, writes SVG figures.
+//! Reproduction, one of the client's three products (apart from operations and
+//! measurement; each reads alone): `pursuit reproduce` reruns the paper's
+//! simulations offline, prints our figures beside the paper's and writes SVG
+//! figures; `pursuit predict` ([`predict`]) runs the predictor on points of one's
+//! own.
 //!
 //! Each section is a module with `pub fn run(out: Option<&Path>) -> anyhow::Result<Section>`.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`section`] | what a section produces, the JSON of them all, figure paths |
+//! | [`prediction`] | Simulation 4.1, Fig. 9, Table 3 |
+//! | [`controller`] | Simulation 1, Fig. 3 and Fig. 11 |
+//! | [`jacobian`] | Simulation 2, Fig. 4 |
+//! | [`avoidance`] | Simulation 4.2, Fig. 10 |
+//! | [`synthetic`] | Simulation 4.4, Fig. 12 |
+//! | [`figures`] | the figures the sections share (error curves, arm snapshots, joint angles) |
+//! | [`predict`] | `pursuit predict`: points in, predicted points out (CSV) |
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 pub mod avoidance;
 mod common;
 pub mod controller;
 pub mod figures;
 pub mod jacobian;
+pub mod predict;
 pub mod prediction;
+pub mod section;
 pub mod synthetic;
 
-/// What one section of the reproduction produced.
-#[derive(Debug, Clone)]
-pub struct Section {
-    /// Section key in the JSON output (`prediction`, `controller`, ...).
-    pub name: &'static str,
-    /// The rows, as listed in the README (a JSON array of objects).
-    pub rows: serde_json::Value,
-    /// Human-readable table, our figures beside the paper's.
-    pub table: String,
-    /// SVG files written (empty when no output directory was given).
-    pub figures: Vec<PathBuf>,
-}
+pub use section::{Section, figure_path, to_json};
 
 /// The simulations `pursuit reproduce` can run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -63,20 +68,4 @@ pub fn run(which: Which, out: Option<&Path>) -> anyhow::Result<Vec<Section>> {
         v.push(synthetic::run(out)?);
     }
     Ok(v)
-}
-
-/// One JSON object whose keys are the sections run.
-pub fn to_json(sections: &[Section]) -> serde_json::Value {
-    let mut m = serde_json::Map::new();
-    for s in sections {
-        m.insert(s.name.to_string(), s.rows.clone());
-    }
-    serde_json::Value::Object(m)
-}
-
-/// Creates `dir` if needed and returns the path of `file` inside it.
-pub fn figure_path(dir: &Path, file: &str) -> anyhow::Result<PathBuf> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| anyhow::anyhow!("cannot create output directory {}: {e}", dir.display()))?;
-    Ok(dir.join(file))
 }

@@ -8,8 +8,8 @@ use pursuit_interface::scene_to_client::{EVAL_ARM_KNOWN, EVAL_CLEARANCE_VALID, E
 use pursuit_interface::{DaemonStatus, GroundTruth, LatencyMetric, LatencySummary};
 use serde_json::{Value, json};
 
-use super::children::StopReport;
-use crate::status::{
+use crate::children::StopReport;
+use crate::operations::status::{
     counters_json, grasp_time_s, latency_us, path_name, phase_name, rt_json, truth_json,
 };
 

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use pursuit_interface::scene_to_client::{EVAL_ARM_KNOWN, EVAL_CLEARANCE_VALID};
 use pursuit_interface::{DaemonStatus, GroundTruth, LatencyMetric};
 
-use crate::status::{path_name, phase_name};
+use crate::operations::status::{path_name, phase_name};
 
 /// Refresh period on a terminal.
 pub const TTY_PERIOD: Duration = Duration::from_millis(200);

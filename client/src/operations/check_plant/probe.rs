@@ -11,7 +11,7 @@ use pursuit_interface::{
     ServiceNames, ValidationParams, iceoryx2_config, open_node, publisher, subscriber,
 };
 
-use crate::run::link::iceoryx2_config_file;
+use crate::link::iceoryx2_config_file;
 use pursuit_rt::clock::monotonic_ns;
 
 /// Period of the checker's command stream, ns (the daemon's default rate, 1 kHz).

@@ -23,7 +23,7 @@ use pursuit_interface::{
 };
 use serde_json::{Map, Value, json};
 
-use crate::run::link::Link;
+use crate::link::Link;
 use pursuit_rt::clock::monotonic_ns;
 
 /// How long `status` waits for the first `DaemonStatus` (the daemon publishes at 10 Hz).

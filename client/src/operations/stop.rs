@@ -7,7 +7,7 @@ use anyhow::Result;
 use clap::Args;
 use pursuit_interface::{ControlCommand, DEFAULT_PREFIX, Topic};
 
-use crate::run::link::{Link, fmt_secs};
+use crate::link::{Link, fmt_secs};
 use pursuit_rt::clock::monotonic_ns;
 
 /// A status older than this means the daemon stopped publishing.
@@ -62,7 +62,7 @@ pub fn execute(args: &StopArgs) -> Result<String> {
     let mut link = Link::open(&args.prefix, "pursuit-stop", false)?;
     let service = link.service(Topic::Status).to_string();
     let status = link
-        .wait_status(crate::status::STATUS_TIMEOUT)
+        .wait_status(crate::operations::status::STATUS_TIMEOUT)
         .map_err(|e| e.context("nothing to stop"))?;
     let pid = status.pid;
     let start = Instant::now();

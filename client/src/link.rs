@@ -57,6 +57,7 @@ pub struct Fresh {
 #[derive(Debug)]
 pub struct Link {
     names: ServiceNames,
+    config: iceoryx2::prelude::Config,
     node: Node<ipc::Service>,
     status_sub: LatestSubscriber<ipc::Service, DaemonStatus>,
     truth_sub: LatestSubscriber<ipc::Service, GroundTruth>,
@@ -91,6 +92,7 @@ impl Link {
         };
         Ok(Self {
             names,
+            config,
             node,
             status_sub,
             truth_sub,
@@ -108,6 +110,11 @@ impl Link {
     /// The service names.
     pub fn names(&self) -> &ServiceNames {
         &self.names
+    }
+
+    /// The iceoryx2 config of the prefix.
+    pub fn config(&self) -> &iceoryx2::prelude::Config {
+        &self.config
     }
 
     /// The full name of `topic`'s service, e.g. `pursuit/status`.

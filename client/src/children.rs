@@ -272,6 +272,42 @@ impl Drop for Child {
     }
 }
 
+/// The children run this much longer than `--duration` on their own (`--duration`
+/// passed to them), so they end even if `pursuit` itself is killed, s.
+pub const CHILD_DURATION_MARGIN_S: f64 = 10.0;
+
+/// The command lines of the two children.
+pub fn child_args(
+    prefix: &str,
+    scenario: &str,
+    rate_hz: f64,
+    stats_dir: &Path,
+    duration_s: f64,
+) -> (Vec<String>, Vec<String>) {
+    let d = format!("{}", duration_s + CHILD_DURATION_MARGIN_S);
+    let daemon = vec![
+        "--prefix".into(),
+        prefix.into(),
+        "--scenario".into(),
+        scenario.into(),
+        "--rate".into(),
+        format!("{rate_hz}"),
+        "--stats-dir".into(),
+        stats_dir.display().to_string(),
+        "--duration".into(),
+        d.clone(),
+    ];
+    let plant = vec![
+        "--prefix".into(),
+        prefix.into(),
+        "--scenario".into(),
+        scenario.into(),
+        "--duration".into(),
+        d,
+    ];
+    (daemon, plant)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

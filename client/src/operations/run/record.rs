@@ -14,7 +14,7 @@ use pursuit_interface::scene_to_client::{
 };
 use pursuit_interface::{DaemonStatus, GroundTruth, MAX_JOINTS, ValidJointState};
 
-use crate::status::phase_name;
+use crate::operations::status::phase_name;
 
 /// Sampling period of the trajectory, s (100 Hz).
 pub const SAMPLE_PERIOD_S: f64 = 0.01;

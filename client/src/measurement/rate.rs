@@ -23,8 +23,8 @@ use pursuit_interface::transport::remove_shm_files;
 use pursuit_interface::{DaemonSummary, SUMMARY_FILE, ServiceNames};
 
 use super::memory::{self, MemoryResult};
-use crate::run::child_args;
-use crate::run::children::{self, Child, DAEMON_BIN, PLANT_BIN};
+use crate::children::child_args;
+use crate::children::{self, Child, DAEMON_BIN, PLANT_BIN};
 
 /// The rates run, Hz, in order.
 pub const RATES_HZ: [u32; 4] = [1000, 2000, 5000, 10_000];

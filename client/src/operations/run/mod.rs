@@ -10,15 +10,13 @@
 //! | `pursuitd.log`, `sim-plant.log` | the children's stdout and stderr |
 //! | `stats/` | the daemon's histogram files (its `--stats-dir`) |
 
-pub mod children;
 pub mod dir;
 pub mod figures;
-pub mod link;
 pub mod progress;
 pub mod record;
 pub mod summary;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -27,24 +25,33 @@ use anyhow::{Context, Result};
 use clap::Args;
 use pursuit_core::arm::ArmModel;
 use pursuit_core::scenario::builtin;
+use pursuit_interface::cleanup::last_one_out;
 use pursuit_interface::daemon_to_client::{STATUS_PLANT_CONNECTED, STATUS_SCENE_CONNECTED};
 use pursuit_interface::scene_to_client::{EVAL_GRASPED, TRUTH_SCENARIO_FINISHED};
-use pursuit_interface::{DEFAULT_PREFIX, Phase, Topic};
+use pursuit_interface::{
+    DEFAULT_PREFIX, DaemonStatus, GroundTruth, Phase, SUMMARY_FILE, ServiceNames, Topic,
+};
 
-use self::children::{Child, DAEMON_BIN, PLANT_BIN};
-use self::link::{Link, fmt_secs};
 use self::progress::Progress;
 use self::record::Recorder;
 use self::summary::{End, Outcome};
+use crate::children::{
+    self, CHILD_DURATION_MARGIN_S, Child, DAEMON_BIN, PLANT_BIN, StopReport, child_args,
+};
+use crate::link::{Link, fmt_secs};
+use crate::operations::status::{STATUS_TIMEOUT, phase_name, scene_time_s};
 use crate::scenarios;
-use crate::status::{phase_name, scene_time_s};
 use pursuit_rt::clock::monotonic_ns;
 
-/// The children run this much longer than `--duration` on their own (`--duration`
-/// passed to them), so they end even if `pursuit` itself is killed, s.
-pub const CHILD_DURATION_MARGIN_S: f64 = 10.0;
 /// Without a fresh status for this long, the run fails.
 pub const STATUS_SILENCE: Duration = Duration::from_secs(2);
+/// Before starting its own daemon, how long `run` listens for a status already
+/// published under the prefix (the daemon publishes at 10 Hz, and a late subscriber
+/// gets the last sample at once).
+pub const RUNNING_DAEMON_WAIT: Duration = Duration::from_millis(150);
+/// After the end, how long `run` waits for one more status, so the latencies cover
+/// the whole run (the daemon publishes every 100 ms and on every change).
+pub const FINAL_STATUS_WAIT: Duration = Duration::from_millis(250);
 /// Loop period of the run (sampling is at 100 Hz).
 pub const LOOP_PERIOD: Duration = Duration::from_millis(3);
 
@@ -95,38 +102,6 @@ fn scenario_arg(s: &str) -> String {
         return s.to_string();
     }
     std::fs::canonicalize(s).map_or_else(|_| s.to_string(), |p| p.display().to_string())
-}
-
-/// The command lines of the two children.
-pub fn child_args(
-    prefix: &str,
-    scenario: &str,
-    rate_hz: f64,
-    stats_dir: &Path,
-    duration_s: f64,
-) -> (Vec<String>, Vec<String>) {
-    let d = format!("{}", duration_s + CHILD_DURATION_MARGIN_S);
-    let daemon = vec![
-        "--prefix".into(),
-        prefix.into(),
-        "--scenario".into(),
-        scenario.into(),
-        "--rate".into(),
-        format!("{rate_hz}"),
-        "--stats-dir".into(),
-        stats_dir.display().to_string(),
-        "--duration".into(),
-        d.clone(),
-    ];
-    let plant = vec![
-        "--prefix".into(),
-        prefix.into(),
-        "--scenario".into(),
-        scenario.into(),
-        "--duration".into(),
-        d,
-    ];
-    (daemon, plant)
 }
 
 fn tails(children: &[Child]) -> String {
@@ -263,119 +238,127 @@ fn follow(
     Ok((end, connected))
 }
 
-/// Runs `pursuit run`.
-pub fn execute(args: &RunArgs) -> Result<()> {
-    let scenario = scenarios::load(&args.scenario, &[])?;
-    let duration_s = args.duration.unwrap_or(scenario.duration_s);
-    seconds("--duration", duration_s)?;
-    anyhow::ensure!(
-        args.rate.is_finite() && args.rate > 0.0,
-        "--rate {}: must be a positive number of Hz",
-        args.rate
-    );
-    let connect_timeout = seconds("--connect-timeout", args.connect_timeout)?;
-    let stop_timeout = seconds("--stop-timeout", args.stop_timeout)?;
-    let arm = ArmModel::new(&scenario.arm.lengths_mm)
-        .with_context(|| format!("scenario {}: arm.lengths_mm", scenario.name))?;
-    let bins = if args.attach {
-        None
-    } else {
-        Some((children::find(DAEMON_BIN)?, children::find(PLANT_BIN)?))
-    };
-    let run_dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| dir::default_run_dir(&scenario.name));
-    std::fs::create_dir_all(&run_dir)
-        .with_context(|| format!("cannot create the run directory {}", run_dir.display()))?;
-    let run_dir = std::path::absolute(&run_dir).unwrap_or(run_dir);
+/// What a run is, checked before anything starts.
+struct Plan {
+    scenario: pursuit_core::scenario::Scenario,
+    duration_s: f64,
+    connect_timeout: Duration,
+    stop_timeout: Duration,
+    arm: ArmModel,
+    /// `pursuitd` and `sim-plant` to start; `None` with `--attach`.
+    bins: Option<(PathBuf, PathBuf)>,
+    run_dir: PathBuf,
+    stats_dir: PathBuf,
+}
 
-    let interrupted = Arc::new(AtomicBool::new(false));
-    let flag = interrupted.clone();
-    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
-        .context("cannot install the Ctrl-C handler")?;
-
-    let mut link = Link::open(&args.prefix, "pursuit-run", true)?;
-    let mut progress = Progress::new(true);
-    let mut kids: Vec<Child> = Vec::new();
-    let stats_dir = run_dir.join("stats");
-    match &bins {
-        Some((daemon, plant)) => {
-            std::thread::sleep(Duration::from_millis(150));
-            link.poll()?;
-            if let Some(s) = &link.status {
-                anyhow::bail!(
-                    "a pursuitd (pid {}) already publishes on {}: use --attach, `pursuit stop --prefix {}`, or another --prefix",
-                    s.message.pid,
-                    link.service(Topic::Status),
-                    args.prefix
-                );
-            }
-            // The daemon writes its histograms here on exit.
-            std::fs::create_dir_all(&stats_dir)
-                .with_context(|| format!("cannot create {}", stats_dir.display()))?;
-            let (da, pa) = child_args(
-                &args.prefix,
-                &scenario_arg(&args.scenario),
-                args.rate,
-                &stats_dir,
-                duration_s,
-            );
-            kids.push(Child::spawn(daemon, &da, &run_dir.join("pursuitd.log"))?);
-            kids.push(Child::spawn(plant, &pa, &run_dir.join("sim-plant.log"))?);
-            progress.note(&format!(
-                "started {} (pid {}) and {} (pid {}), prefix {}, logs in {}",
-                DAEMON_BIN,
-                kids[0].pid(),
-                PLANT_BIN,
-                kids[1].pid(),
-                args.prefix,
-                run_dir.display()
-            ));
-        }
-        None => {
-            link.wait_status(crate::status::STATUS_TIMEOUT).map_err(|e| {
-                e.context(format!(
-                    "--attach: nothing to attach to under prefix {p} (start pursuitd and sim-plant with --prefix {p}, or run without --attach)",
-                    p = args.prefix
-                ))
-            })?;
-        }
+impl Plan {
+    /// Checks the arguments, finds the binaries, creates the run directory.
+    fn new(args: &RunArgs) -> Result<Self> {
+        let scenario = scenarios::load(&args.scenario, &[])?;
+        let duration_s = args.duration.unwrap_or(scenario.duration_s);
+        seconds("--duration", duration_s)?;
+        anyhow::ensure!(
+            args.rate.is_finite() && args.rate > 0.0,
+            "--rate {}: must be a positive number of Hz",
+            args.rate
+        );
+        let connect_timeout = seconds("--connect-timeout", args.connect_timeout)?;
+        let stop_timeout = seconds("--stop-timeout", args.stop_timeout)?;
+        let arm = ArmModel::new(&scenario.arm.lengths_mm)
+            .with_context(|| format!("scenario {}: arm.lengths_mm", scenario.name))?;
+        let bins = if args.attach {
+            None
+        } else {
+            Some((children::find(DAEMON_BIN)?, children::find(PLANT_BIN)?))
+        };
+        let run_dir = args
+            .out
+            .clone()
+            .unwrap_or_else(|| dir::default_run_dir(&scenario.name));
+        std::fs::create_dir_all(&run_dir)
+            .with_context(|| format!("cannot create the run directory {}", run_dir.display()))?;
+        let run_dir = std::path::absolute(&run_dir).unwrap_or(run_dir);
+        Ok(Self {
+            stats_dir: run_dir.join("stats"),
+            scenario,
+            duration_s,
+            connect_timeout,
+            stop_timeout,
+            arm,
+            bins,
+            run_dir,
+        })
     }
-    // Off the CPU the daemon's control thread takes by default (sim-plant's
-    // `rt.process_cpus = "auto"` rule), now that the children have started with the
-    // full set: recording and drawing here must not cool that CPU's caches.
-    // Best effort: a refused pin only leaves the client where it was.
-    let _ = pursuit_rt::cpus::pin_peer_process(&pursuit_rt::config::CpuChoice::Auto);
-    let mut rec = Recorder::new(arm, duration_s);
-    let followed =
-        wait_connected(&mut link, &mut kids, connect_timeout, &interrupted).and_then(|()| {
-            follow(
-                &mut link,
-                &mut kids,
-                &mut rec,
-                &mut progress,
-                args.attach,
-                duration_s,
-                &interrupted,
-            )
-        });
-    let (end, connected) = match followed {
-        Ok(x) => x,
-        Err(e) => {
-            progress.finish();
-            let stops: Vec<String> = kids
-                .iter_mut()
-                .filter_map(|k| k.stop(stop_timeout).ok())
-                .map(|r| r.describe())
-                .collect();
-            if stops.is_empty() {
-                return Err(e);
-            }
-            anyhow::bail!("{e:#}\n{}", stops.join("\n"));
-        }
+}
+
+/// Starts `pursuitd` and `sim-plant` under the prefix, or (`--attach`) waits for the
+/// running daemon's status; returns the children started.
+fn start_or_attach(
+    args: &RunArgs,
+    plan: &Plan,
+    link: &mut Link,
+    progress: &mut Progress,
+) -> Result<Vec<Child>> {
+    let Some((daemon, plant)) = &plan.bins else {
+        link.wait_status(STATUS_TIMEOUT).map_err(|e| {
+            e.context(format!(
+                "--attach: nothing to attach to under prefix {p} (start pursuitd and sim-plant with --prefix {p}, or run without --attach)",
+                p = args.prefix
+            ))
+        })?;
+        return Ok(Vec::new());
     };
-    let elapsed_s = connected.elapsed().as_secs_f64();
+    std::thread::sleep(RUNNING_DAEMON_WAIT);
+    link.poll()?;
+    if let Some(s) = &link.status {
+        anyhow::bail!(
+            "a pursuitd (pid {}) already publishes on {}: use --attach, `pursuit stop --prefix {}`, or another --prefix",
+            s.message.pid,
+            link.service(Topic::Status),
+            args.prefix
+        );
+    }
+    // The daemon writes its histograms here on exit.
+    std::fs::create_dir_all(&plan.stats_dir)
+        .with_context(|| format!("cannot create {}", plan.stats_dir.display()))?;
+    let (da, pa) = child_args(
+        &args.prefix,
+        &scenario_arg(&args.scenario),
+        args.rate,
+        &plan.stats_dir,
+        plan.duration_s,
+    );
+    let kids = vec![
+        Child::spawn(daemon, &da, &plan.run_dir.join("pursuitd.log"))?,
+        Child::spawn(plant, &pa, &plan.run_dir.join("sim-plant.log"))?,
+    ];
+    progress.note(&format!(
+        "started {} (pid {}) and {} (pid {}), prefix {}, logs in {}",
+        DAEMON_BIN,
+        kids[0].pid(),
+        PLANT_BIN,
+        kids[1].pid(),
+        args.prefix,
+        plan.run_dir.display()
+    ));
+    Ok(kids)
+}
+
+/// The last status and ground truth of a run, and where it ended.
+struct Finale {
+    status: Option<DaemonStatus>,
+    truth: Option<GroundTruth>,
+    plant_pid: Option<u32>,
+}
+
+/// Shows the last progress line, waits up to [`FINAL_STATUS_WAIT`] for one more
+/// status (so the latencies cover the whole run) and records the last sample.
+fn finale(
+    link: &mut Link,
+    rec: &mut Recorder,
+    progress: &mut Progress,
+    elapsed_s: f64,
+) -> Result<Finale> {
     progress.update_now(|| {
         let t = link
             .truth
@@ -388,22 +371,20 @@ pub fn execute(args: &RunArgs) -> Result<()> {
         )
     });
     progress.finish();
-
-    // One more status, so the latencies cover the whole run.
     let wait_from = Instant::now();
-    while wait_from.elapsed() < Duration::from_millis(250) {
+    while wait_from.elapsed() < FINAL_STATUS_WAIT {
         if link.poll()?.status {
             break;
         }
         std::thread::sleep(Duration::from_millis(5));
     }
-    let final_status = link.status.map(|s| s.message);
-    let final_truth = link.truth.map(|t| t.message);
-    let final_t = final_truth.as_ref().map_or(elapsed_s, scene_time_s);
+    let status = link.status.map(|s| s.message);
+    let truth = link.truth.map(|t| t.message);
+    let final_t = truth.as_ref().map_or(elapsed_s, scene_time_s);
     rec.record(
         final_t,
-        final_status.as_ref(),
-        final_truth.as_ref(),
+        status.as_ref(),
+        truth.as_ref(),
         link.joints.as_ref().map(|j| &j.message),
         true,
     );
@@ -411,68 +392,158 @@ pub fn execute(args: &RunArgs) -> Result<()> {
         .joints
         .as_ref()
         .map(|j| j.message.header.source_id)
-        .or(final_truth.as_ref().map(|t| t.header.source_id));
-    drop(link);
+        .or(truth.as_ref().map(|t| t.header.source_id));
+    Ok(Finale {
+        status,
+        truth,
+        plant_pid,
+    })
+}
 
+/// Stops the children (daemon first), reporting a SIGKILL as a warning.
+fn stop_children(
+    kids: &mut [Child],
+    timeout: Duration,
+    progress: &mut Progress,
+) -> Result<Vec<StopReport>> {
     let mut stops = Vec::new();
-    for kid in &mut kids {
-        let r = kid.stop(stop_timeout)?;
+    for kid in kids {
+        let r = kid.stop(timeout)?;
         if r.how == children::StopHow::Sigkill {
             progress.note(&format!("warning: {}", r.describe()));
         }
         stops.push(r);
     }
+    Ok(stops)
+}
 
+/// Writes `trajectory.csv` and the figures; returns the run directory's files.
+fn write_records(
+    plan: &Plan,
+    args: &RunArgs,
+    rec: &Recorder,
+    status: Option<&DaemonStatus>,
+) -> Result<Vec<String>> {
     let title = format!(
         "{} ({})",
-        scenario.name,
+        plan.scenario.name,
         if args.attach {
             "attached"
         } else {
             "pursuit run"
         }
     );
-    rec.write_csv(&run_dir.join("trajectory.csv"))?;
+    let dir = &plan.run_dir;
+    rec.write_csv(&dir.join("trajectory.csv"))?;
     figures::path_figure(
-        &run_dir,
-        &rec,
+        dir,
+        rec,
         &format!("{title}: the arm's path among the obstacles"),
     )?;
-    figures::errors_figure(&run_dir, &rec, &format!("{title}: errors and clearance"))?;
-    if let Some(s) = &final_status {
-        figures::latency_figure(&run_dir, s, &format!("{title}: latency percentiles"))?;
+    figures::errors_figure(dir, rec, &format!("{title}: errors and clearance"))?;
+    if let Some(s) = status {
+        figures::latency_figure(dir, s, &format!("{title}: latency percentiles"))?;
     }
-    let mut files = dir::list_files(&run_dir)?;
+    let mut files = dir::list_files(dir)?;
     if !files.iter().any(|f| f == "summary.json") {
         files.push("summary.json".into());
         files.sort();
     }
-    // The daemon's own summary (its final histograms), kept beside ours.
-    let daemon_summary = std::fs::read_to_string(stats_dir.join("summary.json"))
+    Ok(files)
+}
+
+/// Reclaims and removes the prefix's shared memory when this client was the last
+/// user (the policy every process shares); says so only when something was left.
+fn tidy(iceoryx2: &iceoryx2::prelude::Config, names: &ServiceNames, progress: &mut Progress) {
+    let t = last_one_out(iceoryx2, names);
+    if t.error.is_some() {
+        progress.note(&format!(
+            "warning: shared memory of prefix {}: {t}",
+            names.prefix()
+        ));
+    }
+}
+
+/// Runs `pursuit run`.
+pub fn execute(args: &RunArgs) -> Result<()> {
+    let plan = Plan::new(args)?;
+    let interrupted = Arc::new(AtomicBool::new(false));
+    let flag = interrupted.clone();
+    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
+        .context("cannot install the Ctrl-C handler")?;
+
+    let mut link = Link::open(&args.prefix, "pursuit-run", true)?;
+    let (iceoryx2, names) = (link.config().clone(), link.names().clone());
+    let mut progress = Progress::new(true);
+    let mut kids = start_or_attach(args, &plan, &mut link, &mut progress)?;
+    // Off the CPU the daemon's control thread takes by default (sim-plant's
+    // `rt.process_cpus = "auto"` rule), now that the children have started with the
+    // full set: recording and drawing here must not cool that CPU's caches.
+    // Best effort: a refused pin only leaves the client where it was.
+    let _ = pursuit_rt::cpus::pin_peer_process(&pursuit_rt::config::CpuChoice::Auto);
+    let mut rec = Recorder::new(plan.arm, plan.duration_s);
+    let followed = wait_connected(&mut link, &mut kids, plan.connect_timeout, &interrupted)
+        .and_then(|()| {
+            follow(
+                &mut link,
+                &mut kids,
+                &mut rec,
+                &mut progress,
+                args.attach,
+                plan.duration_s,
+                &interrupted,
+            )
+        });
+    let (end, connected) = match followed {
+        Ok(x) => x,
+        Err(e) => {
+            progress.finish();
+            let stops: Vec<String> = kids
+                .iter_mut()
+                .filter_map(|k| k.stop(plan.stop_timeout).ok())
+                .map(|r| r.describe())
+                .collect();
+            drop(link);
+            tidy(&iceoryx2, &names, &mut progress);
+            if stops.is_empty() {
+                return Err(e);
+            }
+            anyhow::bail!("{e:#}\n{}", stops.join("\n"));
+        }
+    };
+    let elapsed_s = connected.elapsed().as_secs_f64();
+    let last = finale(&mut link, &mut rec, &mut progress, elapsed_s)?;
+    drop(link);
+    let stops = stop_children(&mut kids, plan.stop_timeout, &mut progress)?;
+    tidy(&iceoryx2, &names, &mut progress);
+    let files = write_records(&plan, args, &rec, last.status.as_ref())?;
+    // The daemon's own summary (its final histograms), quoted beside ours as it
+    // wrote it.
+    let daemon_summary = std::fs::read_to_string(plan.stats_dir.join(SUMMARY_FILE))
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok());
     let outcome = Outcome {
-        scenario: scenario.name.clone(),
-        run_dir: run_dir.clone(),
-        stats_dir: (!args.attach).then_some(stats_dir),
+        scenario: plan.scenario.name.clone(),
+        run_dir: plan.run_dir.clone(),
+        stats_dir: (!args.attach).then_some(plan.stats_dir.clone()),
         attached: args.attach,
         end,
-        duration_s,
+        duration_s: plan.duration_s,
         elapsed_s,
         requested_rate_hz: args.rate,
         daemon_pid: kids
             .first()
             .map(Child::pid)
-            .or(final_status.as_ref().map(|s| s.pid)),
-        plant_pid: kids.get(1).map(Child::pid).or(plant_pid),
-        status: final_status,
-        truth: final_truth,
+            .or(last.status.as_ref().map(|s| s.pid)),
+        plant_pid: kids.get(1).map(Child::pid).or(last.plant_pid),
+        status: last.status,
+        truth: last.truth,
         stops,
         files,
         daemon_summary,
     };
     let v = summary::summary_json(&outcome);
-    let path = run_dir.join("summary.json");
+    let path = plan.run_dir.join("summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(&v)? + "\n")
         .with_context(|| format!("cannot write {}", path.display()))?;
     if args.json {
@@ -483,7 +554,7 @@ pub fn execute(args: &RunArgs) -> Result<()> {
     anyhow::ensure!(
         end != End::Interrupted,
         "interrupted (Ctrl-C); the results so far are in {}",
-        run_dir.display()
+        plan.run_dir.display()
     );
     Ok(())
 }
@@ -491,6 +562,7 @@ pub fn execute(args: &RunArgs) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::Path;
 
     #[test]
     fn children_get_prefix_scenario_rate_stats_dir_and_a_longer_duration() {

@@ -1,28 +1,191 @@
 //! Config fuzz (issue 4, "Fuzzing"): arbitrary text and bytes fed to the daemon's
 //! config parser (`DaemonConfig::from_toml` and the range checks of `settings`), the
 //! plant's (`PlantConfig::from_toml`, which checks ranges too) and the scenario
-//! parser (`Scenario::from_toml`) never panic; they return a value or an error. The
-//! inputs mix free text, arbitrary bytes (lossily decoded), and valid files with one
-//! key replaced by a random value, so the parsers get past the TOML syntax into the
-//! range checks.
+//! parser (`Scenario::from_toml`) never panic; they return a value or an error, and
+//! every value they accept is within its documented range (checked here against
+//! the numbers in `config/*.toml` and `config/scenarios/README.md`, not against the
+//! parsers' own code). The inputs mix free text, arbitrary bytes (lossily decoded),
+//! and valid files with one key replaced by a random value, so the parsers get past
+//! the TOML syntax into the range checks.
 
 use std::path::Path;
 
 use proptest::prelude::*;
 use pursuit_core::scenario::Scenario;
-use pursuitd::config::{DaemonConfig, Overrides};
+use pursuit_interface::ServiceNames;
+use pursuit_rt::config::{CpuChoice, RtSettings};
+use pursuitd::config::{DaemonConfig, Overrides, Settings};
 use sim_plant::PlantConfig;
 
 const DAEMON: &str = include_str!("../config/daemon.toml");
 const PLANT: &str = include_str!("../config/plant.toml");
 const SCENARIO: &str = include_str!("../config/scenarios/fig12.toml");
 
-fn all_parsers(text: &str) {
-    if let Ok(c) = DaemonConfig::from_toml(text, Path::new("fuzz.toml")) {
-        let _ = c.settings(Some(Path::new("fuzz.toml")), &Overrides::default());
+fn within(what: &str, v: f64, lo: f64, hi: f64) {
+    assert!(
+        v.is_finite() && (lo..=hi).contains(&v),
+        "accepted {what} = {v}, outside [{lo}, {hi}]"
+    );
+}
+
+fn cpus_ok(what: &str, c: &CpuChoice) {
+    if let CpuChoice::List(l) = c {
+        assert!(
+            !l.is_empty() && l.iter().all(|&c| c <= 1023),
+            "accepted {what} = {l:?}"
+        );
     }
-    let _ = PlantConfig::from_toml(text, "fuzz.toml");
+}
+
+/// `[rt]` (config/daemon.toml, config/plant.toml): priority 1..=99, slack
+/// 1..=10000000 ns, CPU lists non-empty and <= 1023.
+fn rt_ok(mlock_fifo_slack: (Option<i32>, Option<u64>), cpus: &CpuChoice, process: &CpuChoice) {
+    let (fifo, slack) = mlock_fifo_slack;
+    if let Some(p) = fifo {
+        within("rt.fifo_priority", f64::from(p), 1.0, 99.0);
+    }
+    if let Some(ns) = slack {
+        within("rt.timer_slack_ns", ns as f64, 1.0, 1e7);
+    }
+    cpus_ok("rt.cpus", cpus);
+    cpus_ok("rt.process_cpus", process);
+}
+
+/// config/daemon.toml's ranges.
+fn daemon_in_range(s: &Settings) {
+    assert!(
+        ServiceNames::new(&s.prefix).is_ok(),
+        "accepted prefix {:?}",
+        s.prefix
+    );
+    within("rate_hz", s.rate_hz, 100.0, 10_000.0);
+    within("planner_rate_hz", s.planner_rate_hz, 1.0, 1000.0);
+    within("status_rate_hz", s.status_rate_hz, 1.0, 100.0);
+    within(
+        "plant_timeout_ms",
+        s.plant_timeout_ns as f64 / 1e6,
+        0.5,
+        10_000.0,
+    );
+    within(
+        "observation_stale_ms",
+        s.observation_stale_ns as f64 / 1e6,
+        10.0,
+        60_000.0,
+    );
+    rt_ok(
+        (s.rt.fifo_priority, s.rt.timer_slack_ns),
+        &s.cpus,
+        &s.process_cpus,
+    );
+    assert_eq!(s.rt.cpus, None, "the control CPUs are resolved at start-up");
+}
+
+/// config/plant.toml's ranges.
+fn plant_in_range(c: &PlantConfig) {
+    assert!(
+        ServiceNames::new(&c.prefix).is_ok(),
+        "accepted prefix {:?}",
+        c.prefix
+    );
+    let a = &c.arm;
+    within("arm.rate_hz", a.rate_hz, 100.0, 10_000.0);
+    within("arm.watchdog_ms", a.watchdog_ms, 1.0, 1000.0);
+    assert!(
+        a.watchdog_ms >= 2.0 * 1000.0 / a.rate_hz,
+        "accepted a watchdog of {} ms, under two periods at {} Hz",
+        a.watchdog_ms,
+        a.rate_hz
+    );
+    within(
+        "arm.lag_time_constant_ms",
+        a.lag_time_constant_ms,
+        0.0,
+        1000.0,
+    );
+    within("arm.transport_delay_ms", a.transport_delay_ms, 0.0, 200.0);
+    if let Some(r) = c.scene.rate_hz {
+        within("scene.rate_hz", r, 1.0, 1000.0);
+    }
+    let rt: RtSettings = c.rt_settings();
+    rt_ok(
+        (rt.fifo_priority, rt.timer_slack_ns),
+        &rt.cpus,
+        &rt.process_cpus,
+    );
+    if let Some(f) = &c.iceoryx2_config {
+        assert!(
+            !f.as_os_str().is_empty(),
+            "accepted an empty iceoryx2_config"
+        );
+    }
+}
+
+/// config/scenarios/README.md's ranges (the keys whose meaning is settled).
+fn scenario_in_range(s: &Scenario) {
+    within("duration_s", s.duration_s, 0.01, 3600.0);
+    let a = &s.arm;
+    let n = a.lengths_mm.len();
+    assert!((3..=12).contains(&n), "accepted {n} links");
+    for l in &a.lengths_mm {
+        assert!(l.is_finite() && *l > 0.0, "accepted a link of {l} mm");
+    }
+    assert_eq!(a.initial_rad.len(), n, "one initial angle per link");
+    within(
+        "arm.joint_min_rad",
+        a.joint_min_rad,
+        -std::f64::consts::PI,
+        0.0,
+    );
+    within(
+        "arm.joint_max_rad",
+        a.joint_max_rad,
+        0.0,
+        std::f64::consts::PI,
+    );
+    for q in &a.initial_rad {
+        within("arm.initial_rad", *q, a.joint_min_rad, a.joint_max_rad);
+    }
+    within("arm.max_velocity_rad_s", a.max_velocity_rad_s, 1e-3, 100.0);
+    assert!(
+        s.obstacles.len() <= 64,
+        "accepted {} obstacles",
+        s.obstacles.len()
+    );
+    for o in &s.obstacles {
+        within("obstacles.radius_mm", o.radius_mm, 0.1, 1000.0);
+    }
+    within("sensor.rate_hz", s.sensor.rate_hz, 1.0, 1000.0);
+    within("sensor.noise_mm", s.sensor.noise_mm, 0.0, 100.0);
+    within("sensor.noise_rad", s.sensor.noise_rad, 0.0, 1.0);
+    within("planner.observe_s", s.planner.observe_s, 0.1, 60.0);
+    within(
+        "planner.history_points",
+        s.planner.history_points as f64,
+        5.0,
+        512.0,
+    );
+    within(
+        "planner.predicted_points",
+        s.planner.predicted_points as f64,
+        1.0,
+        512.0,
+    );
+    within("grasp.position_mm", s.grasp.position_mm, 1e-3, 100.0);
+    within("grasp.attitude_rad", s.grasp.attitude_rad, 1e-5, 1.0);
+}
+
+fn all_parsers(text: &str) {
+    if let Ok(c) = DaemonConfig::from_toml(text, Path::new("fuzz.toml"))
+        && let Ok(s) = c.settings(Some(Path::new("fuzz.toml")), &Overrides::default())
+    {
+        daemon_in_range(&s);
+    }
+    if let Ok(c) = PlantConfig::from_toml(text, "fuzz.toml") {
+        plant_in_range(&c);
+    }
     if let Ok(s) = Scenario::from_toml(text) {
+        scenario_in_range(&s);
         // A parsed scenario must also build its derived parts without panicking.
         let _ = s.sim_config(0.001);
     }
@@ -99,8 +262,10 @@ fn the_shipped_files_parse() {
     // The generators above start from these: they must be valid, or the spliced
     // cases never reach the range checks.
     let d = DaemonConfig::from_toml(DAEMON, Path::new("config/daemon.toml")).expect("daemon.toml");
-    d.settings(Some(Path::new("config/daemon.toml")), &Overrides::default())
+    let s = d
+        .settings(Some(Path::new("config/daemon.toml")), &Overrides::default())
         .expect("daemon.toml ranges");
-    PlantConfig::from_toml(PLANT, "config/plant.toml").expect("plant.toml");
-    Scenario::from_toml(SCENARIO).expect("fig12.toml");
+    daemon_in_range(&s);
+    plant_in_range(&PlantConfig::from_toml(PLANT, "config/plant.toml").expect("plant.toml"));
+    scenario_in_range(&Scenario::from_toml(SCENARIO).expect("fig12.toml"));
 }

@@ -1,6 +1,7 @@
 //! `pursuit run` on the default scenario (fig12), three real processes over
 //! iceoryx2: the object is grasped with no collision, on the same path and within
-//! 0.5 s of `pursuit reproduce synthetic`.
+//! 0.5 s of `pursuit reproduce synthetic`; every latency has samples and its
+//! percentiles in order (p50 <= p99 <= p99.9 <= max).
 
 mod common;
 
@@ -48,11 +49,22 @@ fn run_grasps_like_the_offline_reproduction() {
         "obs_to_cmd_us",
         "cmd_to_state_us",
     ] {
+        let count = v[k]["count"]
+            .as_u64()
+            .unwrap_or_else(|| panic!("{k}.count missing: {v}"));
+        assert!(count > 0, "{k}: no samples: {}", v[k]);
+        let mut last = 0.0;
         for p in ["p50", "p99", "p999", "max"] {
             let x = v[k][p]
                 .as_f64()
                 .unwrap_or_else(|| panic!("{k}.{p} missing: {v}"));
             assert!(x.is_finite() && x >= 0.0, "{k}.{p} = {x}");
+            assert!(
+                x >= last,
+                "{k}: p50 <= p99 <= p99.9 <= max broken at {p}: {}",
+                v[k]
+            );
+            last = x;
         }
     }
     for f in ["summary.json", "trajectory.csv"] {

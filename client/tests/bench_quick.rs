@@ -1,7 +1,8 @@
 //! `pursuit bench --quick --json` runs to the end and reports every key of
 //! issue 5, each figure finite and positive (the `rate` counts `missed`,
-//! `missed_pct` and `max_hz` finite and >= 0: 0 is a legitimate result), and
-//! `meta.not_measured` is gone. (Values belong to the benchmark, not to this test.)
+//! `missed_pct` and `max_hz` finite and >= 0: 0 is a legitimate result), every
+//! latency with samples and its percentiles in order (p50 <= p99 <= p99.9 <= max),
+//! and `meta.not_measured` is gone. (Values belong to the benchmark, not to this test.)
 //! It also leaves no shared-memory file of its prefixes behind. The `rate` and
 //! `memory` sections start the real `pursuitd` and `sim-plant` from the target
 //! directory: build them first (`cargo build --release --workspace`).
@@ -21,6 +22,26 @@ fn figure(v: &Value, path: &str) -> f64 {
         .unwrap_or_else(|| panic!("{path} is not a number: {cur}"));
     assert!(x.is_finite() && x > 0.0, "{path} = {x}");
     x
+}
+
+/// The figures at `group.{name}` for `names` (in order) are non-decreasing.
+fn in_order(v: &Value, group: &str, names: &[&str]) {
+    let mut last = f64::MIN;
+    for n in names {
+        let path = format!("{group}.{n}");
+        let x = figure(v, &path);
+        assert!(
+            x >= last,
+            "{group}: {names:?} must not decrease, {path} = {x} after {last}"
+        );
+        last = x;
+    }
+}
+
+/// A sample count at `path`: present and at least 1.
+fn samples(v: &Value, path: &str) {
+    let n = count(v, path);
+    assert!(n >= 1.0, "{path} = {n}: no samples");
 }
 
 fn count(v: &Value, path: &str) -> f64 {
@@ -98,6 +119,29 @@ fn quick_bench_reports_every_key() {
         v.pointer("/meta/not_measured").is_none(),
         "every section is measured now"
     );
+    // Each latency has samples and its percentiles in order.
+    for n in ["ours", "floor"] {
+        in_order(&v, &format!("wake.{n}"), &four);
+        samples(&v, &format!("meta.wake.samples.{n}"));
+    }
+    for n in ["iceoryx2", "uds", "udp", "floor"] {
+        in_order(&v, &format!("ipc.{n}"), &four);
+        samples(&v, &format!("meta.ipc.samples.{n}"));
+    }
+    for n in ["obstacles_4", "obstacles_16", "obstacles_64", "naive_4"] {
+        in_order(&v, &format!("tick.{n}"), &["p50_ns", "p99_ns"]);
+    }
+    samples(&v, "meta.tick.ticks");
+    for b in [5, 17, 65] {
+        for h in [40, 200] {
+            in_order(
+                &v,
+                &format!("planner.bodies_{b}_hist_{h}"),
+                &["p50_us", "p99_us"],
+            );
+        }
+    }
+    samples(&v, "meta.planner.updates");
 
     for f in ["wake_latency.svg", "ipc_round_trip.svg", "bench.json"] {
         let p = dir.join(f);

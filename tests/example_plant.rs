@@ -56,45 +56,7 @@ fn daemon_grasps_in_fig12_with_the_example_plant() {
     let prefix = common::prefix("exgrasp");
     let dir = common::temp_dir("exgrasp");
     let mut plant = start_example(&prefix, &dir.join("plant.log"));
-    let mut daemon = Proc::start(
-        "pursuitd",
-        &["--prefix", &prefix, "--scenario", "fig12"],
-        &dir.join("daemon.log"),
-    );
-    let mut scene = Proc::start(
-        "sim-plant",
-        &["--no-arm", "--prefix", &prefix, "--scenario", "fig12"],
-        &dir.join("scene.log"),
-    );
-    let out = dir.join("run");
-    let (status, stdout, stderr) = common::pursuit(&[
-        "run",
-        "--attach",
-        "--json",
-        "--prefix",
-        &prefix,
-        "--scenario",
-        "fig12",
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
-    assert!(daemon.stop(Duration::from_secs(5)).success(), "pursuitd");
-    assert!(scene.stop(Duration::from_secs(5)).success(), "sim-plant");
-    assert!(
-        plant.stop(Duration::from_secs(5)).success(),
-        "example plant"
-    );
-    assert!(status.success(), "pursuit run --attach failed: {stderr}");
-    let v: serde_json::Value =
-        serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("run --json: {e}: {stdout}"));
-    assert_eq!(
-        v["grasped"], true,
-        "not grasped with the example plant: {v}"
-    );
-    assert_eq!(v["collisions"].as_u64(), Some(0), "{v}");
-    let t = v["t_grasp_s"].as_f64().expect("t_grasp_s");
-    let s = pursuit_client::scenarios::load("fig12", &[]).expect("fig12");
-    assert!(t <= s.duration_s, "grasp at {t} s");
+    let (v, t) = common::fig12_grasp_with(&prefix, &dir, &mut plant);
     // sim-plant ran without its arm: the joint states came from the example.
     let log = std::fs::read_to_string(dir.join("plant.log")).unwrap_or_default();
     assert!(

@@ -24,18 +24,7 @@ fn grasps(tag: &str, scenario: &str, plant_config: Option<&str>) -> serde_json::
         &dir.join("daemon.log"),
     );
     let mut plant = Proc::start("sim-plant", &plant_args, &dir.join("plant.log"));
-    let out = dir.join("run");
-    let (status, stdout, stderr) = common::pursuit(&[
-        "run",
-        "--attach",
-        "--json",
-        "--prefix",
-        &prefix,
-        "--scenario",
-        scenario,
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
+    let (status, stdout, stderr) = common::run_attached(&prefix, scenario, &dir.join("run"));
     assert!(
         daemon.stop(Duration::from_secs(5)).success(),
         "pursuitd stop"
@@ -45,17 +34,7 @@ fn grasps(tag: &str, scenario: &str, plant_config: Option<&str>) -> serde_json::
         "sim-plant stop"
     );
     assert!(status.success(), "pursuit run --attach failed: {stderr}");
-    let v: serde_json::Value =
-        serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("run --json: {e}: {stdout}"));
-    let s = pursuit_client::scenarios::load(scenario, &[]).expect("scenario");
-    assert_eq!(v["grasped"], true, "{scenario}: not grasped: {v}");
-    let t = v["t_grasp_s"].as_f64().expect("t_grasp_s");
-    assert!(
-        t <= s.duration_s,
-        "{scenario}: grasp at {t} s > {} s",
-        s.duration_s
-    );
-    assert_eq!(v["collisions"].as_u64(), Some(0), "{scenario}: {v}");
+    let (v, t) = common::run_grasped(&stdout, scenario);
     assert!(
         v["min_clearance_mm"].as_f64().expect("clearance") > 0.0,
         "{v}"

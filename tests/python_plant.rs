@@ -9,8 +9,7 @@
 
 mod common;
 
-use std::path::PathBuf;
-use std::process::{Command, Stdio};
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use common::Proc;
@@ -33,21 +32,10 @@ fn python() -> Option<PathBuf> {
     None
 }
 
-fn start_python_plant(py: &PathBuf, prefix: &str, log: &std::path::Path) -> Proc {
-    let out = std::fs::File::create(log).expect("log file");
-    let err = out.try_clone().expect("log file");
-    let child = Command::new(py)
-        .args(["plants/python/plant.py", "--prefix", prefix])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdin(Stdio::null())
-        .stdout(out)
-        .stderr(err)
-        .spawn()
-        .expect("start plant.py");
-    Proc {
-        name: "plant.py".into(),
-        child,
-    }
+fn start_python_plant(py: &Path, prefix: &str, extra: &[&str], log: &Path) -> Proc {
+    let mut args = vec!["plants/python/plant.py", "--prefix", prefix];
+    args.extend(extra);
+    Proc::start_program("plant.py", py, &args, log)
 }
 
 /// Gives the interpreter time to start (check-plant itself waits up to 3 s more for
@@ -61,7 +49,7 @@ fn check_plant_passes_against_the_python_plant() {
     let Some(py) = python() else { return };
     let prefix = common::prefix("pycheck");
     let dir = common::temp_dir("pycheck");
-    let mut plant = start_python_plant(&py, &prefix, &dir.join("plant.log"));
+    let mut plant = start_python_plant(&py, &prefix, &[], &dir.join("plant.log"));
     wait_for_plant();
     let (status, stdout, stderr) = common::pursuit(&["check-plant", "--json", "--prefix", &prefix]);
     let log = std::fs::read_to_string(dir.join("plant.log")).unwrap_or_default();
@@ -86,40 +74,8 @@ fn daemon_grasps_in_fig12_with_the_python_plant() {
     let Some(py) = python() else { return };
     let prefix = common::prefix("pygrasp");
     let dir = common::temp_dir("pygrasp");
-    let mut plant = start_python_plant(&py, &prefix, &dir.join("plant.log"));
-    let mut daemon = Proc::start(
-        "pursuitd",
-        &["--prefix", &prefix, "--scenario", "fig12"],
-        &dir.join("daemon.log"),
-    );
-    let mut scene = Proc::start(
-        "sim-plant",
-        &["--no-arm", "--prefix", &prefix, "--scenario", "fig12"],
-        &dir.join("scene.log"),
-    );
-    let out = dir.join("run");
-    let (status, stdout, stderr) = common::pursuit(&[
-        "run",
-        "--attach",
-        "--json",
-        "--prefix",
-        &prefix,
-        "--scenario",
-        "fig12",
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
-    assert!(daemon.stop(Duration::from_secs(5)).success(), "pursuitd");
-    assert!(scene.stop(Duration::from_secs(5)).success(), "sim-plant");
-    assert!(plant.stop(Duration::from_secs(5)).success(), "plant.py");
-    assert!(status.success(), "pursuit run --attach failed: {stderr}");
-    let v: serde_json::Value =
-        serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("run --json: {e}: {stdout}"));
-    assert_eq!(v["grasped"], true, "not grasped with plant.py: {v}");
-    assert_eq!(v["collisions"].as_u64(), Some(0), "{v}");
-    let t = v["t_grasp_s"].as_f64().expect("t_grasp_s");
-    let s = pursuit_client::scenarios::load("fig12", &[]).expect("fig12");
-    assert!(t <= s.duration_s, "grasp at {t} s");
+    let mut plant = start_python_plant(&py, &prefix, &[], &dir.join("plant.log"));
+    let (v, t) = common::fig12_grasp_with(&prefix, &dir, &mut plant);
     // sim-plant ran without its arm: the joint states came from plant.py.
     let log = std::fs::read_to_string(dir.join("plant.log")).unwrap_or_default();
     assert!(log.contains("stopped after"), "plant.py log: {log}");
@@ -136,26 +92,7 @@ fn daemon_refuses_a_plant_of_another_protocol_version() {
     let prefix = common::prefix("pyver");
     let dir = common::temp_dir("pyver");
     let log = dir.join("plant.log");
-    let out = std::fs::File::create(&log).expect("log file");
-    let err = out.try_clone().expect("log file");
-    let child = Command::new(&py)
-        .args([
-            "plants/python/plant.py",
-            "--prefix",
-            &prefix,
-            "--protocol-version",
-            "0",
-        ])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdin(Stdio::null())
-        .stdout(out)
-        .stderr(err)
-        .spawn()
-        .expect("start plant.py");
-    let mut plant = Proc {
-        name: "plant.py".into(),
-        child,
-    };
+    let mut plant = start_python_plant(&py, &prefix, &["--protocol-version", "0"], &log);
     let mut daemon = Proc::start("pursuitd", &["--prefix", &prefix], &dir.join("daemon.log"));
     let v = common::poll(Duration::from_secs(15), || {
         common::status(&prefix).filter(|v| {

@@ -10,11 +10,7 @@ pub use builtin::DEFAULT;
 
 /// Loads a built-in scenario by name, or a scenario file by path, with `overrides`.
 pub fn load(name: &str, overrides: &[Override]) -> Result<Scenario> {
-    Ok(load_named(
-        "scenario",
-        name,
-        builtin::BUILTIN,
-        overrides,
-        Scenario::from_toml,
-    )?)
+    let parse = Scenario::from_toml;
+    let s = load_named("scenario", name, builtin::BUILTIN, overrides, parse)?;
+    Ok(s)
 }

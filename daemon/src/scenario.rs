@@ -39,13 +39,9 @@ pub enum ScenarioLoadError {
 
 /// Loads a built-in scenario by name, or a scenario file by path, with `overrides`.
 pub fn load_scenario(name: &str, overrides: &[Override]) -> Result<Scenario, ScenarioLoadError> {
-    Ok(load_named(
-        "scenario",
-        name,
-        builtin::BUILTIN,
-        overrides,
-        Scenario::from_toml,
-    )?)
+    let parse = Scenario::from_toml;
+    let s = load_named("scenario", name, builtin::BUILTIN, overrides, parse)?;
+    Ok(s)
 }
 
 /// What the daemon takes from a scenario.

@@ -61,18 +61,13 @@ pub struct StatusSetup {
 
 /// The `DaemonStatus` flags for what the real-time setup achieved.
 pub fn rt_flags(rt: Option<&RtReport>) -> u32 {
-    let Some(r) = rt else { return 0 };
-    let mut f = 0;
-    if r.fifo {
-        f |= STATUS_RT_FIFO;
-    }
-    if r.mlock {
-        f |= STATUS_RT_MLOCK;
-    }
-    if r.pinned {
-        f |= STATUS_RT_PINNED;
-    }
-    f
+    rt.map_or(0, |r| {
+        pursuit_interface::bits(&[
+            (r.fifo, STATUS_RT_FIFO),
+            (r.mlock, STATUS_RT_MLOCK),
+            (r.pinned, STATUS_RT_PINNED),
+        ])
+    })
 }
 
 /// Fills `status` from the shared counters and the statistics summary.

@@ -3,8 +3,7 @@
 
 mod common;
 
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
@@ -39,10 +38,8 @@ fn runs_observes_tracks_reports_and_stops_cleanly_on_sigint() {
     let p = TestPrefix::new(11);
     let scenario = p.scenario_file(true, 1.0);
     let stats = p.dir.join("stats");
-    let plant = Arc::new(PlantCtl::default());
-    let scene_stop = Arc::new(AtomicBool::new(false));
-    let plant_h = spawn_plant(p.config.clone(), p.names.clone(), plant.clone());
-    let scene_h = spawn_scene(p.config.clone(), p.names.clone(), scene_stop.clone());
+    let peers = Peers::start(&p.config, &p.names);
+    let plant = peers.plant.clone();
     let mut daemon = KillOnDrop(spawn_daemon(
         &p,
         &[
@@ -121,10 +118,7 @@ fn runs_observes_tracks_reports_and_stops_cleanly_on_sigint() {
     // Peers leave first (so no node of the prefix is alive at the daemon's exit).
     drop(status_sub);
     drop(node);
-    plant.stop.store(true, Ordering::SeqCst);
-    scene_stop.store(true, Ordering::SeqCst);
-    plant_h.join().expect("plant thread");
-    scene_h.join().expect("scene thread");
+    peers.stop();
 
     let sent = Instant::now();
     signal(pid, "INT");
@@ -164,10 +158,8 @@ fn runs_observes_tracks_reports_and_stops_cleanly_on_sigint() {
 fn plant_loss_holds_commands_nothing_and_resumes_without_a_jump() {
     let p = TestPrefix::new(12);
     let scenario = p.scenario_file(false, 6.0);
-    let plant = Arc::new(PlantCtl::default());
-    let scene_stop = Arc::new(AtomicBool::new(false));
-    let plant_h = spawn_plant(p.config.clone(), p.names.clone(), plant.clone());
-    let scene_h = spawn_scene(p.config.clone(), p.names.clone(), scene_stop.clone());
+    let peers = Peers::start(&p.config, &p.names);
+    let plant = peers.plant.clone();
     let mut daemon = KillOnDrop(spawn_daemon(
         &p,
         &["--scenario", scenario.to_str().expect("utf-8 path")],
@@ -275,10 +267,7 @@ fn plant_loss_holds_commands_nothing_and_resumes_without_a_jump() {
     drop(cmd_sub);
     drop(status_sub);
     drop(node);
-    plant.stop.store(true, Ordering::SeqCst);
-    scene_stop.store(true, Ordering::SeqCst);
-    plant_h.join().expect("plant thread");
-    scene_h.join().expect("scene thread");
+    peers.stop();
     signal(daemon.0.id(), "TERM");
     let st = wait_exit(&mut daemon.0, Duration::from_secs(2)).expect("exit on SIGTERM");
     assert!(st.success(), "{st:?}\n{}", daemon_log(&p));

@@ -46,11 +46,10 @@ pub struct ControlRequest {
     pub flags: u32,
 }
 
-/// Size of [`ControlRequest`] in bytes.
-pub const CONTROL_REQUEST_SIZE: usize = 32;
-const _: () = assert!(size_of::<ControlRequest>() == CONTROL_REQUEST_SIZE);
-const _: () = assert!(align_of::<ControlRequest>() == 8);
-const _: () = assert!(CONTROL_REQUEST_SIZE == 24 + 4 + 4);
+pin_layout!(
+    /// Size of [`ControlRequest`] in bytes.
+    CONTROL_REQUEST_SIZE: ControlRequest = 32, fields 24 + 4 + 4
+);
 
 impl Message for ControlRequest {
     const TOPIC: Topic = Topic::Control;

@@ -185,14 +185,10 @@ pub struct DaemonStatus {
     pub last_error: [u8; STATUS_TEXT_BYTES],
 }
 
-/// Size of [`DaemonStatus`] in bytes.
-pub const DAEMON_STATUS_SIZE: usize = 680;
 const _: () = assert!(size_of::<LatencySummary>() == 40);
-const _: () = assert!(size_of::<DaemonStatus>() == DAEMON_STATUS_SIZE);
-const _: () = assert!(align_of::<DaemonStatus>() == 8);
-const _: () = assert!(
-    DAEMON_STATUS_SIZE
-        == 24 + 6 * 4 + 7 * 8 + REJECT_COUNTER_SLOTS * 8 + LATENCY_SLOTS * 40 + STATUS_TEXT_BYTES
+pin_layout!(
+    /// Size of [`DaemonStatus`] in bytes.
+    DAEMON_STATUS_SIZE: DaemonStatus = 680, fields 24 + 6 * 4 + 7 * 8 + REJECT_COUNTER_SLOTS * 8 + LATENCY_SLOTS * 40 + STATUS_TEXT_BYTES
 );
 
 impl Default for DaemonStatus {

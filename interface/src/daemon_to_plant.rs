@@ -35,11 +35,10 @@ pub struct JointCommand {
     pub velocity_rad_s: [f64; MAX_JOINTS],
 }
 
-/// Size of [`JointCommand`] in bytes.
-pub const JOINT_COMMAND_SIZE: usize = 224;
-const _: () = assert!(size_of::<JointCommand>() == JOINT_COMMAND_SIZE);
-const _: () = assert!(align_of::<JointCommand>() == 8);
-const _: () = assert!(JOINT_COMMAND_SIZE == 24 + 4 + 4 + 2 * MAX_JOINTS * 8);
+pin_layout!(
+    /// Size of [`JointCommand`] in bytes.
+    JOINT_COMMAND_SIZE: JointCommand = 224, fields 24 + 4 + 4 + 2 * MAX_JOINTS * 8
+);
 
 impl Default for JointCommand {
     fn default() -> Self {

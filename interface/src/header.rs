@@ -35,11 +35,10 @@ pub struct Header {
     pub stamp_ns: u64,
 }
 
-/// Size of [`Header`] in bytes.
-pub const HEADER_SIZE: usize = 24;
-const _: () = assert!(size_of::<Header>() == HEADER_SIZE);
-const _: () = assert!(align_of::<Header>() == 8);
-const _: () = assert!(HEADER_SIZE == 4 + 4 + 8 + 8);
+pin_layout!(
+    /// Size of [`Header`] in bytes.
+    HEADER_SIZE: Header = 24, fields 4 + 4 + 8 + 8
+);
 
 impl Header {
     /// A header of the current protocol version.

@@ -27,6 +27,19 @@
 //!
 //! Units: mm, rad, s; time stamps are `CLOCK_MONOTONIC` nanoseconds.
 
+/// Pins a shared-memory type's layout at compile time: `$name` is its documented
+/// size in bytes, the type is 8-byte aligned, and `fields` spells the size out field
+/// by field (so there is no padding).
+macro_rules! pin_layout {
+    ($(#[$doc:meta])* $name:ident: $t:ty = $size:expr, fields $sum:expr) => {
+        $(#[$doc])*
+        pub const $name: usize = $size;
+        const _: () = assert!(size_of::<$t>() == $name);
+        const _: () = assert!(align_of::<$t>() == 8);
+        const _: () = assert!($name == $sum);
+    };
+}
+
 pub mod cleanup;
 pub mod client_to_daemon;
 pub mod daemon_to_client;
@@ -48,7 +61,7 @@ pub use client_to_daemon::{ControlCommand, ControlRequest};
 pub use daemon_to_client::{DaemonStatus, LatencyMetric, LatencySummary, Phase};
 pub use daemon_to_plant::{JointCommand, ValidJointCommand};
 pub use header::{Header, PROTOCOL_VERSION};
-pub use message::{MAX_JOINTS, MAX_OBSERVED_OBSTACLES, Message};
+pub use message::{MAX_JOINTS, MAX_OBSERVED_OBSTACLES, Message, bits};
 pub use names::{DEFAULT_PREFIX, PrefixError, ServiceNames, Topic};
 pub use plant_to_daemon::{CommandEcho, JointLimit, JointState, ValidJointState};
 pub use reject::{RejectReason, Rejection};

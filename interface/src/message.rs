@@ -9,6 +9,14 @@ pub const MAX_JOINTS: usize = 12;
 /// Obstacle slots in `Observation` and `GroundTruth`.
 pub const MAX_OBSERVED_OBSTACLES: usize = 32;
 
+/// A flags field from `(condition, bit)` pairs: the bits whose condition holds.
+pub fn bits(pairs: &[(bool, u32)]) -> u32 {
+    pairs
+        .iter()
+        .filter(|(on, _)| *on)
+        .fold(0, |flags, (_, bit)| flags | bit)
+}
+
 /// What every message type offers.
 pub trait Message:
     iceoryx2::prelude::ZeroCopySend + Copy + core::fmt::Debug + Send + 'static
@@ -23,4 +31,13 @@ pub trait Message:
     /// field at the documented offsets; `None` for another length. Safe for any
     /// content; the result is not validated.
     fn from_bytes(bytes: &[u8]) -> Option<Self>;
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn bits_sets_the_bits_whose_condition_holds() {
+        assert_eq!(super::bits(&[(true, 1), (false, 2), (true, 8)]), 9);
+        assert_eq!(super::bits(&[]), 0);
+    }
 }

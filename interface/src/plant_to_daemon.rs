@@ -62,12 +62,10 @@ pub struct JointState {
     pub velocity_max_rad_s: [f64; MAX_JOINTS],
 }
 
-/// Size of [`JointState`] in bytes.
-pub const JOINT_STATE_SIZE: usize = 544;
-const _: () = assert!(size_of::<JointState>() == JOINT_STATE_SIZE);
-const _: () = assert!(align_of::<JointState>() == 8);
-// No padding: the fields add up to the size.
-const _: () = assert!(JOINT_STATE_SIZE == 24 + 4 + 4 + 4 * 8 + 5 * MAX_JOINTS * 8);
+pin_layout!(
+    /// Size of [`JointState`] in bytes.
+    JOINT_STATE_SIZE: JointState = 544, fields 24 + 4 + 4 + 4 * 8 + 5 * MAX_JOINTS * 8
+);
 
 impl Default for JointState {
     fn default() -> Self {

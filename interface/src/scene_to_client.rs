@@ -60,11 +60,10 @@ pub struct TrueObstacle {
     pub flags: u32,
 }
 
-/// Size of [`TrueObstacle`] in bytes.
-pub const TRUE_OBSTACLE_SIZE: usize = 48;
-const _: () = assert!(size_of::<TrueObstacle>() == TRUE_OBSTACLE_SIZE);
-const _: () = assert!(align_of::<TrueObstacle>() == 8);
-const _: () = assert!(TRUE_OBSTACLE_SIZE == 5 * 8 + 4 + 4);
+pin_layout!(
+    /// Size of [`TrueObstacle`] in bytes.
+    TRUE_OBSTACLE_SIZE: TrueObstacle = 48, fields 5 * 8 + 4 + 4
+);
 
 /// How the run goes, judged by the scene against the true geometry. 80 bytes, align 8.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
@@ -95,11 +94,10 @@ pub struct Evaluation {
     pub contacts: u32,
 }
 
-/// Size of [`Evaluation`] in bytes.
-pub const EVALUATION_SIZE: usize = 80;
-const _: () = assert!(size_of::<Evaluation>() == EVALUATION_SIZE);
-const _: () = assert!(align_of::<Evaluation>() == 8);
-const _: () = assert!(EVALUATION_SIZE == 9 * 8 + 4 + 4);
+pin_layout!(
+    /// Size of [`Evaluation`] in bytes.
+    EVALUATION_SIZE: Evaluation = 80, fields 9 * 8 + 4 + 4
+);
 
 /// The true scene and its evaluation. 1696 bytes, align 8.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
@@ -122,13 +120,9 @@ pub struct GroundTruth {
     pub evaluation: Evaluation,
 }
 
-/// Size of [`GroundTruth`] in bytes.
-pub const GROUND_TRUTH_SIZE: usize = 1696;
-const _: () = assert!(size_of::<GroundTruth>() == GROUND_TRUTH_SIZE);
-const _: () = assert!(align_of::<GroundTruth>() == 8);
-const _: () = assert!(
-    GROUND_TRUTH_SIZE
-        == 24 + 4 + 4 + 6 * 8 + MAX_OBSERVED_OBSTACLES * TRUE_OBSTACLE_SIZE + EVALUATION_SIZE
+pin_layout!(
+    /// Size of [`GroundTruth`] in bytes.
+    GROUND_TRUTH_SIZE: GroundTruth = 1696, fields 24 + 4 + 4 + 6 * 8 + MAX_OBSERVED_OBSTACLES * TRUE_OBSTACLE_SIZE + EVALUATION_SIZE
 );
 
 impl Default for GroundTruth {

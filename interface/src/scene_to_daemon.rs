@@ -36,11 +36,10 @@ pub struct ObservedObstacle {
     pub flags: u32,
 }
 
-/// Size of [`ObservedObstacle`] in bytes.
-pub const OBSERVED_OBSTACLE_SIZE: usize = 32;
-const _: () = assert!(size_of::<ObservedObstacle>() == OBSERVED_OBSTACLE_SIZE);
-const _: () = assert!(align_of::<ObservedObstacle>() == 8);
-const _: () = assert!(OBSERVED_OBSTACLE_SIZE == 3 * 8 + 4 + 4);
+pin_layout!(
+    /// Size of [`ObservedObstacle`] in bytes.
+    OBSERVED_OBSTACLE_SIZE: ObservedObstacle = 32, fields 3 * 8 + 4 + 4
+);
 
 /// A (noisy) measurement of the object's pose and the obstacles. 1080 bytes, align 8.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
@@ -59,12 +58,9 @@ pub struct Observation {
     pub obstacles: [ObservedObstacle; MAX_OBSERVED_OBSTACLES],
 }
 
-/// Size of [`Observation`] in bytes.
-pub const OBSERVATION_SIZE: usize = 1080;
-const _: () = assert!(size_of::<Observation>() == OBSERVATION_SIZE);
-const _: () = assert!(align_of::<Observation>() == 8);
-const _: () = assert!(
-    OBSERVATION_SIZE == 24 + 4 + 4 + 3 * 8 + MAX_OBSERVED_OBSTACLES * OBSERVED_OBSTACLE_SIZE
+pin_layout!(
+    /// Size of [`Observation`] in bytes.
+    OBSERVATION_SIZE: Observation = 1080, fields 24 + 4 + 4 + 3 * 8 + MAX_OBSERVED_OBSTACLES * OBSERVED_OBSTACLE_SIZE
 );
 
 impl Default for Observation {

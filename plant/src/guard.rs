@@ -24,7 +24,7 @@ use pursuit_interface::plant_to_daemon::{
 use pursuit_interface::reject::REJECT_COUNTER_SLOTS;
 use pursuit_interface::{
     Header, JointCommand, JointState, MAX_JOINTS, Rejection, SequenceTracker, ValidJointCommand,
-    ValidationParams,
+    ValidationParams, bits,
 };
 
 use crate::delay::DelayRing;
@@ -156,22 +156,17 @@ impl<P: Plant> Guarded<P> {
 
     /// `JOINT_STATE_*` flags now.
     pub fn flags(&self) -> u32 {
-        let mut f = 0;
-        if self.watchdog_holding {
-            f |= JOINT_STATE_HOLDING_WATCHDOG;
-        } else if self.following == Following::Hold {
-            f |= JOINT_STATE_HOLDING_REQUESTED;
-        }
-        if self.position_clamped {
-            f |= JOINT_STATE_POSITION_CLAMPED;
-        }
-        if self.velocity_clamped {
-            f |= JOINT_STATE_VELOCITY_CLAMPED;
-        }
-        if self.last_refused {
-            f |= JOINT_STATE_COMMAND_REFUSED;
-        }
-        f
+        let requested = self.following == Following::Hold;
+        bits(&[
+            (self.watchdog_holding, JOINT_STATE_HOLDING_WATCHDOG),
+            (
+                !self.watchdog_holding && requested,
+                JOINT_STATE_HOLDING_REQUESTED,
+            ),
+            (self.position_clamped, JOINT_STATE_POSITION_CLAMPED),
+            (self.velocity_clamped, JOINT_STATE_VELOCITY_CLAMPED),
+            (self.last_refused, JOINT_STATE_COMMAND_REFUSED),
+        ])
     }
 
     /// Takes a received command: validates it (at `now_ns`) and queues it for the

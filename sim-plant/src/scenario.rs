@@ -9,13 +9,8 @@ pub type LoadError = SourceError<ScenarioError>;
 
 /// Loads `name` (a built-in name first, else a file) with `overrides`.
 pub fn load(name: &str, overrides: &[Override]) -> Result<Scenario, LoadError> {
-    load_named(
-        "scenario",
-        name,
-        builtin::BUILTIN,
-        overrides,
-        Scenario::from_toml,
-    )
+    let parse = Scenario::from_toml;
+    load_named("scenario", name, builtin::BUILTIN, overrides, parse)
 }
 
 #[cfg(test)]

@@ -72,9 +72,15 @@ pub struct Proc {
 impl Proc {
     /// Starts `name` with `args`, stdout/stderr into `log`.
     pub fn start(name: &str, args: &[&str], log: &Path) -> Proc {
+        Proc::start_program(name, &bin(name), args, log)
+    }
+
+    /// Starts `program` (called `name` in messages) with `args` from the repository
+    /// root, stdout/stderr into `log`.
+    pub fn start_program(name: &str, program: &Path, args: &[&str], log: &Path) -> Proc {
         let out = std::fs::File::create(log).expect("log file");
         let err = out.try_clone().expect("log file");
-        let child = Command::new(bin(name))
+        let child = Command::new(program)
             .args(args)
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .stdin(Stdio::null())
@@ -152,6 +158,70 @@ pub fn pursuit(args: &[&str]) -> (std::process::ExitStatus, String, String) {
         String::from_utf8_lossy(&out.stdout).into_owned(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
+}
+
+/// `pursuit run --attach --json` under `prefix` on `scenario` with the run directory
+/// `out`: (exit status, stdout, stderr).
+pub fn run_attached(
+    prefix: &str,
+    scenario: &str,
+    out: &Path,
+) -> (std::process::ExitStatus, String, String) {
+    pursuit(&[
+        "run",
+        "--attach",
+        "--json",
+        "--prefix",
+        prefix,
+        "--scenario",
+        scenario,
+        "--out",
+        out.to_str().expect("utf-8"),
+    ])
+}
+
+/// The `pursuit run --json` object of a run that must have grasped `scenario`
+/// within its duration with no collision, and its grasp time, s.
+pub fn run_grasped(stdout: &str, scenario: &str) -> (serde_json::Value, f64) {
+    let v: serde_json::Value =
+        serde_json::from_str(stdout).unwrap_or_else(|e| panic!("run --json: {e}: {stdout}"));
+    assert_eq!(v["grasped"], true, "{scenario}: not grasped: {v}");
+    assert_eq!(v["collisions"].as_u64(), Some(0), "{scenario}: {v}");
+    let t = v["t_grasp_s"].as_f64().expect("t_grasp_s");
+    let s = pursuit_client::scenarios::load(scenario, &[]).expect("scenario");
+    assert!(
+        t <= s.duration_s,
+        "{scenario}: grasp at {t} s > {} s",
+        s.duration_s
+    );
+    (v, t)
+}
+
+/// With a plant of one's own already started under `prefix` (as `plant`): starts
+/// `pursuitd` and `sim-plant --no-arm` on fig12, follows `pursuit run --attach` to
+/// its end, stops the three (the plant last, each must exit cleanly), and returns
+/// the run's JSON and grasp time, asserting the grasp ([`run_grasped`]).
+pub fn fig12_grasp_with(prefix: &str, dir: &Path, plant: &mut Proc) -> (serde_json::Value, f64) {
+    let mut daemon = Proc::start(
+        "pursuitd",
+        &["--prefix", prefix, "--scenario", "fig12"],
+        &dir.join("daemon.log"),
+    );
+    let mut scene = Proc::start(
+        "sim-plant",
+        &["--no-arm", "--prefix", prefix, "--scenario", "fig12"],
+        &dir.join("scene.log"),
+    );
+    let (status, stdout, stderr) = run_attached(prefix, "fig12", &dir.join("run"));
+    assert!(daemon.stop(Duration::from_secs(5)).success(), "pursuitd");
+    assert!(scene.stop(Duration::from_secs(5)).success(), "sim-plant");
+    assert!(
+        plant.stop(Duration::from_secs(5)).success(),
+        "{}",
+        plant.name
+    );
+    assert!(status.success(), "pursuit run --attach failed: {stderr}");
+    run_grasped(&stdout, "fig12")
 }
 
 /// `pursuit status --json --prefix P` as JSON, if a daemon answers.

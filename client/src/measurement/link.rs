@@ -128,18 +128,19 @@ pub fn node(names: &ServiceNames, name: &str) -> Result<Node<ipc::Service>> {
     Ok(transport::open_node::<ipc::Service>(&config, name)?)
 }
 
-/// iceoryx2 with the contract's messages, bench end.
+/// A node with a latest-value publisher of `Out` and subscriber of `In` under one
+/// prefix: either end of the iceoryx2 ping-pong.
 #[derive(Debug)]
-pub struct IcePinger {
-    publisher: LatestPublisher<ipc::Service, JointCommand>,
-    subscriber: LatestSubscriber<ipc::Service, JointState>,
+pub struct IcePorts<In: Message, Out: Message> {
+    publisher: LatestPublisher<ipc::Service, Out>,
+    subscriber: LatestSubscriber<ipc::Service, In>,
     _node: Node<ipc::Service>,
 }
 
-impl IcePinger {
-    /// Opens the ports under `names`.
-    pub fn new(names: &ServiceNames) -> Result<Self> {
-        let node = node(names, "bench")?;
+impl<In: Message, Out: Message> IcePorts<In, Out> {
+    /// Opens a node called `node_name` and the two ports under `names`.
+    pub fn open(names: &ServiceNames, node_name: &str) -> Result<Self> {
+        let node = node(names, node_name)?;
         Ok(Self {
             publisher: transport::publisher(&node, names)?,
             subscriber: transport::subscriber(&node, names)?,
@@ -148,13 +149,25 @@ impl IcePinger {
     }
 }
 
+/// iceoryx2 with the contract's messages, bench end.
+#[derive(Debug)]
+pub struct IcePinger(IcePorts<JointState, JointCommand>);
+
+impl IcePinger {
+    /// Opens the ports under `names`.
+    pub fn new(names: &ServiceNames) -> Result<Self> {
+        IcePorts::open(names, "bench").map(Self)
+    }
+}
+
 impl Pinger for IcePinger {
     fn send(&mut self, seq: u64, stamp_ns: u64) -> Result<()> {
-        self.publisher.send(&command(seq, stamp_ns))?;
+        self.0.publisher.send(&command(seq, stamp_ns))?;
         Ok(())
     }
     fn poll(&mut self) -> Result<Option<u64>> {
         Ok(self
+            .0
             .subscriber
             .latest()?
             .map(|r| r.message.last_command_sequence))
@@ -164,35 +177,32 @@ impl Pinger for IcePinger {
 /// iceoryx2 with the contract's messages, peer end.
 #[derive(Debug)]
 pub struct IceEchoer {
-    subscriber: LatestSubscriber<ipc::Service, JointCommand>,
-    publisher: LatestPublisher<ipc::Service, JointState>,
+    ports: IcePorts<JointCommand, JointState>,
     seq: u64,
-    _node: Node<ipc::Service>,
 }
 
 impl IceEchoer {
     /// Opens the ports under `names`.
     pub fn new(names: &ServiceNames) -> Result<Self> {
-        let node = node(names, "bench-peer")?;
         Ok(Self {
-            subscriber: transport::subscriber(&node, names)?,
-            publisher: transport::publisher(&node, names)?,
+            ports: IcePorts::open(names, "bench-peer")?,
             seq: 0,
-            _node: node,
         })
     }
 }
 
 impl Echoer for IceEchoer {
     fn poll_echo(&mut self) -> Result<Polled> {
-        let Some(r) = self.subscriber.latest()? else {
+        let Some(r) = self.ports.subscriber.latest()? else {
             return Ok(Polled::Nothing);
         };
         if r.message.header.sequence == STOP {
             return Ok(Polled::Stop);
         }
         self.seq += 1;
-        self.publisher.send(&echo_state(&r.message, self.seq))?;
+        self.ports
+            .publisher
+            .send(&echo_state(&r.message, self.seq))?;
         Ok(Polled::Echoed)
     }
 }
@@ -331,6 +341,17 @@ pub struct SocketLink<D> {
     seq: u64,
 }
 
+impl<D> SocketLink<D> {
+    /// A link over `socket` (connected and non-blocking).
+    fn over(socket: D) -> Self {
+        Self {
+            socket,
+            buf: [0; 1024],
+            seq: 0,
+        }
+    }
+}
+
 impl<D: Datagram> Pinger for SocketLink<D> {
     fn send(&mut self, seq: u64, stamp_ns: u64) -> Result<()> {
         if seq == STOP {
@@ -399,11 +420,7 @@ pub fn uds_bench_accept(s: UnixDatagram) -> Result<SocketLink<UnixDatagram>> {
     s.connect_addr(&from)
         .context("connecting to the unix-socket peer")?;
     s.set_nonblocking(true)?;
-    Ok(SocketLink {
-        socket: s,
-        buf: [0; 1024],
-        seq: 0,
-    })
+    Ok(SocketLink::over(s))
 }
 
 /// As [`uds_bench_accept`] for UDP.
@@ -413,11 +430,7 @@ pub fn udp_bench_accept(s: UdpSocket) -> Result<SocketLink<UdpSocket>> {
     let (_, from) = s.recv_from(&mut b).context("no hello from the UDP peer")?;
     s.connect(from).context("connecting to the UDP peer")?;
     s.set_nonblocking(true)?;
-    Ok(SocketLink {
-        socket: s,
-        buf: [0; 1024],
-        seq: 0,
-    })
+    Ok(SocketLink::over(s))
 }
 
 /// The peer's end over a Unix datagram socket (bound, connected, hello sent).
@@ -428,11 +441,7 @@ pub fn uds_peer(prefix: &str) -> Result<SocketLink<UnixDatagram>> {
         .with_context(|| format!("connecting to @{prefix}.bench"))?;
     s.send(&[0]).context("sending hello")?;
     s.set_nonblocking(true)?;
-    Ok(SocketLink {
-        socket: s,
-        buf: [0; 1024],
-        seq: 0,
-    })
+    Ok(SocketLink::over(s))
 }
 
 /// The peer's end over UDP to the bench at 127.0.0.1:`port`.
@@ -445,9 +454,5 @@ pub fn udp_peer(port: Option<u16>) -> Result<SocketLink<UdpSocket>> {
         .with_context(|| format!("connecting to 127.0.0.1:{port}"))?;
     s.send(&[0]).context("sending hello")?;
     s.set_nonblocking(true)?;
-    Ok(SocketLink {
-        socket: s,
-        buf: [0; 1024],
-        seq: 0,
-    })
+    Ok(SocketLink::over(s))
 }

@@ -1,8 +1,9 @@
 //! Simulation 4.2 (Fig. 10): LRCM against the artificial potential field, past a
 //! static and a moving obstacle.
 
-use super::Section;
 use super::common::{config, fmt_opt, opt, round};
+use super::figures;
+use super::section::{Section, per_row};
 use anyhow::Result;
 use pursuit_core::avoid::EeAvoidance;
 use pursuit_core::sim::{self, SimConfig, SimResult};
@@ -20,6 +21,47 @@ pub struct Row {
     pub config: SimConfig,
     /// The run.
     pub result: SimResult,
+}
+
+/// The section.
+pub fn run(out: Option<&Path>) -> Result<Section> {
+    let rows = rows()?;
+    let json = |r: &Row| {
+        json!({
+            "method": r.method,
+            "obstacle": r.obstacle,
+            "reached": r.result.t_reach_s.is_some(),
+            "t_reach_s": opt(r.result.t_reach_s, 3),
+            "min_ee_obstacle_mm": round(r.result.min_ee_obstacle_mm, 2),
+            "min_clearance_mm": round(r.result.min_clearance_mm, 2),
+        })
+    };
+    let line = |r: &Row| {
+        format!(
+            "{:<7} {:<9} {:<8} {:>11}  {:>18.1}  {:>23.1}\n",
+            r.method,
+            r.obstacle,
+            r.result.t_reach_s.is_some(),
+            fmt_opt(r.result.t_reach_s, 3),
+            r.result.min_ee_obstacle_mm,
+            r.result.min_clearance_mm
+        )
+    };
+    Section::tabulate(
+        "avoidance",
+        &rows,
+        json,
+        "Avoidance (Simulation 4.2 / Fig. 10): reach the object (< 2 mm) past one obstacle; d_min = 30 mm\n\
+         The paper: LRCM goes round the static and the moving obstacle; the potential field does not work well.\n\
+         method  obstacle  reached  t_reach [s]  min EE-centre [mm]  min link clearance [mm]\n",
+        line,
+    )
+    .with_figures(out, |dir| {
+        per_row(dir, &rows, |dir, r| {
+            let tag = format!("avoidance-{}-{}", r.method, r.obstacle);
+            figures::arm_snapshots(dir, &tag, &r.config, &r.result)
+        })
+    })
 }
 
 /// Runs the four cases.
@@ -40,59 +82,4 @@ pub fn rows() -> Result<Vec<Row>> {
         }
     }
     Ok(out)
-}
-
-/// The section.
-pub fn run(out: Option<&Path>) -> Result<Section> {
-    let rows = rows()?;
-    let json_rows: Vec<_> = rows
-        .iter()
-        .map(|r| {
-            json!({
-                "method": r.method,
-                "obstacle": r.obstacle,
-                "reached": r.result.t_reach_s.is_some(),
-                "t_reach_s": opt(r.result.t_reach_s, 3),
-                "min_ee_obstacle_mm": round(r.result.min_ee_obstacle_mm, 2),
-                "min_clearance_mm": round(r.result.min_clearance_mm, 2),
-            })
-        })
-        .collect();
-    let mut table = String::from(
-        "Avoidance (Simulation 4.2 / Fig. 10): reach the object (< 2 mm) past one obstacle; d_min = 30 mm\n\
-         The paper: LRCM goes round the static and the moving obstacle; the potential field does not work well.\n\
-         method  obstacle  reached  t_reach [s]  min EE-centre [mm]  min link clearance [mm]\n",
-    );
-    for r in &rows {
-        table.push_str(&format!(
-            "{:<7} {:<9} {:<8} {:>11}  {:>18.1}  {:>23.1}\n",
-            r.method,
-            r.obstacle,
-            r.result.t_reach_s.is_some(),
-            fmt_opt(r.result.t_reach_s, 3),
-            r.result.min_ee_obstacle_mm,
-            r.result.min_clearance_mm
-        ));
-    }
-    let figures = match out {
-        Some(dir) => {
-            let mut f = Vec::new();
-            for r in &rows {
-                f.extend(super::figures::arm_snapshots(
-                    dir,
-                    &format!("avoidance-{}-{}", r.method, r.obstacle),
-                    &r.config,
-                    &r.result,
-                )?);
-            }
-            f
-        }
-        None => Vec::new(),
-    };
-    Ok(Section {
-        name: "avoidance",
-        rows: serde_json::Value::Array(json_rows),
-        table,
-        figures,
-    })
 }

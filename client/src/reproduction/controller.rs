@@ -2,8 +2,9 @@
 //! controller. `t_1mm_s` is the first time the position error falls below 1 mm and
 //! stays there.
 
-use super::Section;
 use super::common::{DT, config, fmt_opt, opt, round, run_with_law};
+use super::figures;
+use super::section::Section;
 use anyhow::Result;
 use pursuit_core::control::{CommonParams, ControlLaw, VirtualParams};
 use pursuit_core::sim::SimResult;
@@ -73,68 +74,57 @@ pub fn rows() -> Result<Vec<Row>> {
     Ok(out)
 }
 
+/// What a row's object is: its speed, or the back-and-forth curve.
+fn object(r: &Row) -> String {
+    r.speed_mm_s
+        .map_or_else(|| "back-and-forth".to_string(), |s| format!("{s:.0} mm/s"))
+}
+
 /// The section.
 pub fn run(out: Option<&Path>) -> Result<Section> {
     let rows = rows()?;
-    let json_rows: Vec<_> = rows
-        .iter()
-        .map(|r| {
-            json!({
-                "method": r.method,
-                "speed_mm_s": r.speed_mm_s,
-                "t_1mm_s": opt(r.result.t_1mm_s, 3),
-                "final_pos_err_mm": round(r.result.final_position_error_mm, 4),
-                "final_att_err_rad": round(r.result.final_attitude_error_rad, 5),
-            })
+    let json = |r: &Row| {
+        json!({
+            "method": r.method,
+            "speed_mm_s": r.speed_mm_s,
+            "t_1mm_s": opt(r.result.t_1mm_s, 3),
+            "final_pos_err_mm": round(r.result.final_position_error_mm, 4),
+            "final_att_err_rad": round(r.result.final_attitude_error_rad, 5),
         })
-        .collect();
-    let mut table = String::from(
-        "Controller (Simulation 1 / Fig. 3, Fig. 11): time to 1 mm, common method vs virtual controller\n\
-         The paper gives no numbers, only the claim that the virtual controller converges much faster.\n\
-         object           method    t_1mm [s]  final pos err [mm]  final att err [rad]\n",
-    );
-    for r in &rows {
-        let what = r
-            .speed_mm_s
-            .map_or_else(|| "back-and-forth".to_string(), |s| format!("{s:.0} mm/s"));
-        table.push_str(&format!(
-            "{what:<16} {:<9} {:>9}  {:>18.4}  {:>19.5}\n",
+    };
+    let line = |r: &Row| {
+        format!(
+            "{:<16} {:<9} {:>9}  {:>18.4}  {:>19.5}\n",
+            object(r),
             r.method,
             fmt_opt(r.result.t_1mm_s, 3),
             r.result.final_position_error_mm,
             r.result.final_attitude_error_rad
-        ));
-    }
+        )
+    };
+    let mut section = Section::tabulate(
+        "controller",
+        &rows,
+        json,
+        "Controller (Simulation 1 / Fig. 3, Fig. 11): time to 1 mm, common method vs virtual controller\n\
+         The paper gives no numbers, only the claim that the virtual controller converges much faster.\n\
+         object           method    t_1mm [s]  final pos err [mm]  final att err [rad]\n",
+        line,
+    );
     for pair in rows.chunks(2) {
-        if let [c, v] = pair {
-            if let (Some(tc), Some(tv)) = (c.result.t_1mm_s, v.result.t_1mm_s) {
-                let what = c
-                    .speed_mm_s
-                    .map_or_else(|| "back-and-forth".to_string(), |s| format!("{s:.0} mm/s"));
-                table.push_str(&format!(
-                    "  {what}: virtual reaches 1 mm {:.0}% sooner\n",
-                    100.0 * (1.0 - tv / tc)
-                ));
-            }
+        if let [c, v] = pair
+            && let (Some(tc), Some(tv)) = (c.result.t_1mm_s, v.result.t_1mm_s)
+        {
+            section.table.push_str(&format!(
+                "  {}: virtual reaches 1 mm {:.0}% sooner\n",
+                object(c),
+                100.0 * (1.0 - tv / tc)
+            ));
         }
     }
-    let figures = match out {
-        Some(dir) => super::figures::error_curves(
-            dir,
-            "controller",
-            &rows
-                .iter()
-                .map(|r| (label(r), &r.result))
-                .collect::<Vec<_>>(),
-            DT,
-        )?,
-        None => Vec::new(),
-    };
-    Ok(Section {
-        name: "controller",
-        rows: serde_json::Value::Array(json_rows),
-        table,
-        figures,
+    section.with_figures(out, |dir| {
+        let curves: Vec<_> = rows.iter().map(|r| (label(r), &r.result)).collect();
+        figures::error_curves(dir, "controller", &curves, DT)
     })
 }
 

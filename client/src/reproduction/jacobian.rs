@@ -2,8 +2,9 @@
 //! The controller uses Table 2's `l^` (140, 150, 160, 141, 155, 149) mm; the arm
 //! moves with the true 150 mm links.
 
-use super::Section;
 use super::common::{DT, config, round};
+use super::figures;
+use super::section::Section;
 use anyhow::Result;
 use pursuit_core::arm::ArmModel;
 use pursuit_core::sim::{self, SimResult};
@@ -26,39 +27,26 @@ pub fn rows() -> Result<Vec<(&'static str, SimResult)>> {
 /// The section.
 pub fn run(out: Option<&Path>) -> Result<Section> {
     let rows = rows()?;
-    let json_rows: Vec<_> = rows
-        .iter()
-        .map(|(m, r)| json!({"model": m, "final_pos_err_mm": round(r.final_position_error_mm, 4), "final_att_err_rad": round(r.final_attitude_error_rad, 5)}))
-        .collect();
-    let mut table = String::from(
-        "Jacobian with errors (Simulation 2 / Fig. 4): virtual controller, Table 1\n\
-         The paper: the perturbed model still tracks; its steady position error is slightly larger, the attitude error the same.\n\
-         model       final pos err [mm]  final att err [rad]  t_1mm [s]\n",
-    );
-    for (m, r) in &rows {
-        table.push_str(&format!(
+    let json = |(m, r): &(&str, SimResult)| json!({"model": m, "final_pos_err_mm": round(r.final_position_error_mm, 4), "final_att_err_rad": round(r.final_attitude_error_rad, 5)});
+    let line = |(m, r): &(&str, SimResult)| {
+        format!(
             "{m:<11} {:>18.4}  {:>19.5}  {:>9}\n",
             r.final_position_error_mm,
             r.final_attitude_error_rad,
             super::common::fmt_opt(r.t_1mm_s, 3)
-        ));
-    }
-    let figures = match out {
-        Some(dir) => super::figures::error_curves(
-            dir,
-            "jacobian",
-            &rows
-                .iter()
-                .map(|(m, r)| (m.to_string(), r))
-                .collect::<Vec<_>>(),
-            DT,
-        )?,
-        None => Vec::new(),
+        )
     };
-    Ok(Section {
-        name: "jacobian_error",
-        rows: serde_json::Value::Array(json_rows),
-        table,
-        figures,
+    Section::tabulate(
+        "jacobian_error",
+        &rows,
+        json,
+        "Jacobian with errors (Simulation 2 / Fig. 4): virtual controller, Table 1\n\
+         The paper: the perturbed model still tracks; its steady position error is slightly larger, the attitude error the same.\n\
+         model       final pos err [mm]  final att err [rad]  t_1mm [s]\n",
+        line,
+    )
+    .with_figures(out, |dir| {
+        let curves: Vec<_> = rows.iter().map(|(m, r)| (m.to_string(), r)).collect();
+        figures::error_curves(dir, "jacobian", &curves, DT)
     })
 }

@@ -22,7 +22,7 @@ mod sink;
 
 pub use collector::{MetricSummary, StatsCollector, StatsSummary};
 pub use record::{FLAG_BITS, Metric, NONE, PlannerRecord, TickRecord};
-pub use sink::{PlannerSink, TickSink};
+pub use sink::{PlannerSink, Sink, TickSink};
 
 use std::path::PathBuf;
 use std::sync::Arc;

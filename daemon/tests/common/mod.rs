@@ -177,6 +177,40 @@ pub fn spawn_plant(config: Config, names: ServiceNames, ctl: Arc<PlantCtl>) -> J
 }
 
 /// A scene publishing noise-free fig12 observations at 50 Hz until `stop`.
+/// A test plant and a test scene on their own threads under one prefix.
+pub struct Peers {
+    /// The plant's controls.
+    pub plant: Arc<PlantCtl>,
+    scene_stop: Arc<AtomicBool>,
+    threads: Vec<JoinHandle<()>>,
+}
+
+impl Peers {
+    /// Starts the plant ([`spawn_plant`]) and the scene ([`spawn_scene`]).
+    pub fn start(config: &Config, names: &ServiceNames) -> Self {
+        let plant = Arc::new(PlantCtl::default());
+        let scene_stop = Arc::new(AtomicBool::new(false));
+        let threads = vec![
+            spawn_plant(config.clone(), names.clone(), plant.clone()),
+            spawn_scene(config.clone(), names.clone(), scene_stop.clone()),
+        ];
+        Self {
+            plant,
+            scene_stop,
+            threads,
+        }
+    }
+
+    /// Stops both and joins their threads.
+    pub fn stop(self) {
+        self.plant.stop.store(true, Ordering::SeqCst);
+        self.scene_stop.store(true, Ordering::SeqCst);
+        for t in self.threads {
+            t.join().expect("peer thread");
+        }
+    }
+}
+
 pub fn spawn_scene(config: Config, names: ServiceNames, stop: Arc<AtomicBool>) -> JoinHandle<()> {
     std::thread::spawn(move || {
         let node = open_node::<ipc::Service>(&config, "test-scene").expect("scene node");

@@ -411,58 +411,55 @@ fn refusal(
     Ok((refused, flagged, motion))
 }
 
-/// §3.2 item 1: a command with NaN targets is refused, counted and flagged, and the
-/// arm does not move on it.
-pub fn refuses_nan(probe: &mut Probe, arm: &Arm) -> Result<Clause> {
-    let mut c = Clause::new("refuses_nan", "3.2 (1)", "commands_refused");
+/// A refusal clause ([`refusal`] with `bad` and `stream_bad`): the commands are
+/// refused, counted and flagged, and the arm does not move on them; `prefix`
+/// starts the detail line.
+fn refusal_clause(
+    probe: &mut Probe,
+    arm: &Arm,
+    mut c: Clause,
+    prefix: &str,
+    bad: impl Fn(&mut Probe, &[f64]) -> pursuit_interface::JointCommand,
+    stream_bad: bool,
+) -> Result<Clause> {
     c.limit = ">= 1, COMMAND_REFUSED, motion <= 2e-3 rad".into();
-    let (refused, flagged, motion) = refusal(
-        probe,
-        arm,
-        |pr, here| {
-            let mut t = here.to_vec();
-            t[0] = f64::NAN;
-            pr.command(arm.count(), &t, &vec![0.0; here.len()])
-        },
-        false,
-    )?;
+    let (refused, flagged, motion) = refusal(probe, arm, bad, stream_bad)?;
     let ok = refused >= 1 && flagged && motion <= REACHED_RAD;
     Ok(c.verdict(
         ok,
         refused as f64,
         format!(
-            "COMMAND_REFUSED {}; largest motion {motion:.2e} rad",
+            "{prefix}COMMAND_REFUSED {}; largest motion {motion:.2e} rad",
             if flagged { "seen" } else { "NOT seen" }
         ),
     ))
 }
 
+/// §3.2 item 1: a command with NaN targets is refused, counted and flagged, and the
+/// arm does not move on it.
+pub fn refuses_nan(probe: &mut Probe, arm: &Arm) -> Result<Clause> {
+    let c = Clause::new("refuses_nan", "3.2 (1)", "commands_refused");
+    let nan = |pr: &mut Probe, here: &[f64]| {
+        let mut t = here.to_vec();
+        t[0] = f64::NAN;
+        pr.command(arm.count(), &t, &vec![0.0; here.len()])
+    };
+    refusal_clause(probe, arm, c, "", nan, false)
+}
+
 /// §3.2 item 1, §5: commands of protocol version 2 toward an offset are refused,
 /// counted and flagged, and the arm does not move toward them.
 pub fn refuses_wrong_version(probe: &mut Probe, arm: &Arm) -> Result<Clause> {
-    let mut c = Clause::new("refuses_wrong_version", "3.2 (1), 5", "commands_refused");
-    c.limit = ">= 1, COMMAND_REFUSED, motion <= 2e-3 rad".into();
-    let (refused, flagged, motion) = refusal(
-        probe,
-        arm,
-        |pr, here| {
-            let t = offset_target(arm, here, 0.1);
-            let mut cmd = pr.command(arm.count(), &t, &vec![0.0; here.len()]);
-            cmd.header.protocol_version = pursuit_interface::PROTOCOL_VERSION + 1;
-            cmd
-        },
-        true,
-    )?;
-    let ok = refused >= 1 && flagged && motion <= REACHED_RAD;
-    Ok(c.verdict(
-        ok,
-        refused as f64,
-        format!(
-            "version {} commands; COMMAND_REFUSED {}; largest motion {motion:.2e} rad",
-            pursuit_interface::PROTOCOL_VERSION + 1,
-            if flagged { "seen" } else { "NOT seen" }
-        ),
-    ))
+    let c = Clause::new("refuses_wrong_version", "3.2 (1), 5", "commands_refused");
+    let version = pursuit_interface::PROTOCOL_VERSION + 1;
+    let other = |pr: &mut Probe, here: &[f64]| {
+        let t = offset_target(arm, here, 0.1);
+        let mut cmd = pr.command(arm.count(), &t, &vec![0.0; here.len()]);
+        cmd.header.protocol_version = version;
+        cmd
+    };
+    let prefix = format!("version {version} commands; ");
+    refusal_clause(probe, arm, c, &prefix, other, true)
 }
 
 /// §3.2 item 2: a target beyond the nearest limit with feedforward beyond the speed

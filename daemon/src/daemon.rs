@@ -1,4 +1,4 @@
-//! Start-up, the threads, and the clean stop (DESIGN.md "Threads and timing").
+//! Start-up, the threads, and the clean stop (docs/architecture.md, "daemon").
 //!
 //! ```text
 //! main thread      start-up cleanup of dead nodes; spawns the threads below; waits

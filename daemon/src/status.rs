@@ -18,8 +18,8 @@ use pursuit_interface::daemon_to_client::{
 };
 use pursuit_interface::reject::FirstOfKind;
 use pursuit_interface::{
-    ControlCommand, ControlRequest, DaemonStatus, Header, LatencySummary, SequenceTracker,
-    ServiceNames, Topic, ValidationParams, open_node, publisher, subscriber,
+    ControlCommand, ControlRequest, DaemonStatus, Header, LatencySummary, LatestPublisher,
+    SequenceTracker, ServiceNames, Topic, ValidationParams, open_node, publisher, subscriber,
 };
 use tracing::{error, info, warn};
 
@@ -144,83 +144,128 @@ fn cleanup_dead_nodes(node: &Node<ipc::Service>, why: &str) {
     }
 }
 
+/// What the status thread keeps between polls.
+struct StatusState {
+    status: DaemonStatus,
+    seq: u64,
+    last_error: String,
+    rt_logged: bool,
+    control_seq: SequenceTracker,
+    control_rejections: FirstOfKind,
+}
+
+impl StatusState {
+    /// Logs the events the control thread queued.
+    fn log_events(&mut self, events: &mut rtrb::Consumer<Event>) {
+        while let Ok(e) = events.pop() {
+            log_event(&e, &mut self.last_error);
+        }
+    }
+
+    /// Once the control thread has set up: logs what the real-time setup achieved
+    /// (a refused step counts as a fault and becomes the last error).
+    fn log_rt_once(&mut self, shared: &Shared) {
+        if self.rt_logged {
+            return;
+        }
+        let Some(r) = shared.rt.get() else { return };
+        self.rt_logged = true;
+        if r.all_ok() {
+            info!("real-time setup: {r}");
+        } else {
+            warn!("real-time setup partly refused, running on without it: {r}");
+            shared
+                .error_count
+                .fetch_add(r.errors.len() as u64, Ordering::Relaxed);
+            self.last_error = format!("real-time setup: {r}");
+        }
+    }
+
+    /// Obeys a client's request (stop, hold, resume) if it is valid, in sequence
+    /// and newer than the daemon; counts (and logs the first of each kind of) a
+    /// refused one.
+    fn obey(&mut self, req: &ControlRequest, now: u64, s: &StatusSetup) {
+        if req.header.stamp_ns < s.started_ns {
+            return;
+        }
+        let checked = req
+            .validate(now, &s.validation)
+            .and_then(|c| self.control_seq.accept(&req.header).map(|_| c));
+        let client = req.header.source_id;
+        match checked {
+            Ok(ControlCommand::Stop) => {
+                info!("stop requested by client {client}");
+                s.shared.request_stop();
+            }
+            Ok(ControlCommand::Hold) => {
+                info!("hold requested by client {client}");
+                s.shared.hold_requested.store(true, Ordering::Relaxed);
+            }
+            Ok(ControlCommand::Resume) => {
+                info!("resume requested by client {client}");
+                s.shared.hold_requested.store(false, Ordering::Relaxed);
+            }
+            Err(rej) => {
+                s.shared.count_rejection(rej.reason());
+                if self.control_rejections.first(rej.reason()) {
+                    let e = Event::Rejected {
+                        topic: Topic::Control,
+                        rejection: rej,
+                    };
+                    log_event(&e, &mut self.last_error);
+                }
+            }
+        }
+    }
+
+    /// Publishes the status as it stands now.
+    fn publish(
+        &mut self,
+        publisher: &LatestPublisher<ipc::Service, DaemonStatus>,
+        shared: &Shared,
+        summary: &StatsSummary,
+    ) {
+        self.seq += 1;
+        fill_status(&mut self.status, shared, summary, &self.last_error);
+        self.status.header = Header::new(self.status.pid, self.seq, monotonic_ns());
+        if let Err(e) = publisher.send(&self.status) {
+            warn!("status: {e}");
+        }
+    }
+}
+
 /// Runs the status thread; returns the collector once the daemon stops.
 pub fn run_status_thread(mut s: StatusSetup) -> Result<StatsCollector, DaemonError> {
-    let node = open_node::<ipc::Service>(&s.iceoryx2, "pursuitd-status")
-        .map_err(|e| DaemonError::ipc("status thread", e))?;
-    let status_pub = publisher::<_, DaemonStatus>(&node, &s.names)
-        .map_err(|e| DaemonError::ipc("status thread", e))?;
-    let control_sub = subscriber::<_, ControlRequest>(&node, &s.names)
-        .map_err(|e| DaemonError::ipc("status thread", e))?;
-    let pid = std::process::id();
-    let mut status = DaemonStatus {
-        pid,
-        joint_count: s.joints as u32,
-        rate_hz: s.rate_hz,
-        ..DaemonStatus::default()
+    let ipc = |e| DaemonError::ipc("status thread", e);
+    let node = open_node::<ipc::Service>(&s.iceoryx2, "pursuitd-status").map_err(ipc)?;
+    let status_pub = publisher::<_, DaemonStatus>(&node, &s.names).map_err(ipc)?;
+    let control_sub = subscriber::<_, ControlRequest>(&node, &s.names).map_err(ipc)?;
+    let mut state = StatusState {
+        status: DaemonStatus {
+            pid: std::process::id(),
+            joint_count: s.joints as u32,
+            rate_hz: s.rate_hz,
+            ..DaemonStatus::default()
+        },
+        seq: 0,
+        last_error: String::new(),
+        rt_logged: false,
+        control_seq: SequenceTracker::new(),
+        control_rejections: FirstOfKind::new(),
     };
-    let mut seq = 0u64;
     let period = Duration::from_secs_f64(1.0 / s.status_rate_hz);
     let mut next_status = Instant::now();
     let mut last_key = change_key(&s.shared);
     let mut losses = (0u64, 0u64);
-    let mut last_error = String::new();
-    let mut rt_logged = false;
-    let mut control_seq = SequenceTracker::new();
-    let mut control_rejections_logged = FirstOfKind::new();
     let mut summary = s.collector.summary();
     let mut stop_seen: Option<Instant> = None;
 
     loop {
-        while let Ok(e) = s.events.pop() {
-            log_event(&e, &mut last_error);
-        }
-        if !rt_logged {
-            if let Some(r) = s.shared.rt.get() {
-                rt_logged = true;
-                if r.all_ok() {
-                    info!("real-time setup: {r}");
-                } else {
-                    warn!("real-time setup partly refused, running on without it: {r}");
-                    s.shared
-                        .error_count
-                        .fetch_add(r.errors.len() as u64, Ordering::Relaxed);
-                    last_error = format!("real-time setup: {r}");
-                }
-            }
-        }
+        state.log_events(&mut s.events);
+        state.log_rt_once(&s.shared);
         let now = monotonic_ns();
         if let Ok(Some(r)) = control_sub.latest() {
-            let req = r.message;
-            if req.header.stamp_ns >= s.started_ns {
-                let checked = req
-                    .validate(now, &s.validation)
-                    .and_then(|c| control_seq.accept(&req.header).map(|_| c));
-                match checked {
-                    Ok(ControlCommand::Stop) => {
-                        info!("stop requested by client {}", req.header.source_id);
-                        s.shared.request_stop();
-                    }
-                    Ok(ControlCommand::Hold) => {
-                        info!("hold requested by client {}", req.header.source_id);
-                        s.shared.hold_requested.store(true, Ordering::Relaxed);
-                    }
-                    Ok(ControlCommand::Resume) => {
-                        info!("resume requested by client {}", req.header.source_id);
-                        s.shared.hold_requested.store(false, Ordering::Relaxed);
-                    }
-                    Err(rej) => {
-                        s.shared.count_rejection(rej.reason());
-                        if control_rejections_logged.first(rej.reason()) {
-                            let e = Event::Rejected {
-                                topic: Topic::Control,
-                                rejection: rej,
-                            };
-                            log_event(&e, &mut last_error);
-                        }
-                    }
-                }
-            }
+            state.obey(&r.message, now, &s);
         }
         let rl = Ordering::Relaxed;
         let now_losses = (
@@ -243,12 +288,7 @@ pub fn run_status_thread(mut s: StatusSetup) -> Result<StatsCollector, DaemonErr
         }
         if due || key != last_key {
             last_key = key;
-            seq += 1;
-            fill_status(&mut status, &s.shared, &summary, &last_error);
-            status.header = Header::new(pid, seq, monotonic_ns());
-            if let Err(e) = status_pub.send(&status) {
-                warn!("status: {e}");
-            }
+            state.publish(&status_pub, &s.shared, &summary);
         }
         if s.shared.stopping() {
             let since = *stop_seen.get_or_insert_with(Instant::now);
@@ -259,14 +299,8 @@ pub fn run_status_thread(mut s: StatusSetup) -> Result<StatsCollector, DaemonErr
         std::thread::sleep(STATUS_POLL);
     }
     s.collector.drain();
-    while let Ok(e) = s.events.pop() {
-        log_event(&e, &mut last_error);
-    }
-    summary = s.collector.summary();
-    fill_status(&mut status, &s.shared, &summary, &last_error);
-    seq += 1;
-    status.header = Header::new(pid, seq, monotonic_ns());
-    let _ = status_pub.send(&status);
+    state.log_events(&mut s.events);
+    state.publish(&status_pub, &s.shared, &s.collector.summary());
     Ok(s.collector)
 }
 

@@ -1,4 +1,4 @@
-//! Shared-memory hygiene, one policy for every process of a prefix (IPC-NOTES.md):
+//! Shared-memory hygiene, one policy for every process of a prefix (docs/architecture.md, "Shared memory and iceoryx2"):
 //!
 //! - **at start-up and on a peer's loss**, reclaim the resources of dead nodes (a
 //!   peer killed with SIGKILL leaves its node behind): [`reclaim_dead_nodes`];

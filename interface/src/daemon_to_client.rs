@@ -8,7 +8,7 @@ use crate::validate::{self, ValidationParams, check_header};
 use crate::wire::Reader;
 use crate::{MAX_OBSERVED_OBSTACLES, Message, Topic};
 
-/// The daemon's phase (DESIGN.md), as `DaemonStatus::phase`.
+/// The daemon's phase (docs/architecture.md, "Phases"), as `DaemonStatus::phase`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[repr(u32)]
 pub enum Phase {
@@ -37,7 +37,7 @@ impl Phase {
         }
     }
 
-    /// Lower-case name, as in DESIGN.md.
+    /// Lower-case name, as in docs/architecture.md.
     pub const fn name(self) -> &'static str {
         match self {
             Self::Waiting => "waiting",

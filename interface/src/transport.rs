@@ -1,6 +1,6 @@
 //! Opening nodes, services and latest-value ports with the contract's settings.
 //!
-//! Quality of service for every topic (IPC-NOTES.md): `history_size(1)` (a late
+//! Quality of service for every topic (docs/architecture.md, "Shared memory and iceoryx2"): `history_size(1)` (a late
 //! subscriber gets the last sample), `subscriber_max_buffer_size(1)` and
 //! `enable_safe_overflow(true)` (a new sample replaces an unread one), subscriber
 //! `buffer_size(1)`. Readers drain `receive()` and keep the last sample

@@ -1,5 +1,5 @@
 //! `CLOCK_MONOTONIC` in nanoseconds: the one time stamp of the daemon and of every
-//! message it exchanges (DESIGN.md, "Timestamps"). Read through the vDSO: no
+//! message it exchanges (docs/interface.md 2.2). Read through the vDSO: no
 //! syscall, no allocation.
 
 use nix::sys::time::TimeSpec;

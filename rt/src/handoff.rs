@@ -1,5 +1,5 @@
 //! Wait-free latest-value slot: the planner thread hands its plan to the control
-//! thread (DESIGN.md: "a wait-free single slot; the control thread never waits").
+//! thread, which never waits for it (docs/architecture.md, "daemon").
 //!
 //! A thin typed wrapper over a triple buffer (`triple_buffer` crate): the writer
 //! never blocks, the reader never blocks, and the reader always sees the newest

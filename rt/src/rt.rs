@@ -1,4 +1,4 @@
-//! Real-time setup where permitted (DESIGN.md, "Threads and timing"): locking memory,
+//! Real-time setup where permitted (docs/architecture.md, "daemon"): locking memory,
 //! `SCHED_FIFO` for the calling thread, pinning the calling thread to CPUs, and a
 //! small timer slack for the calling thread (a `SCHED_OTHER` thread's deadline sleeps
 //! are otherwise up to 50 us late by design; `SCHED_FIFO` threads get no slack). Each step

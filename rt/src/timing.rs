@@ -1,4 +1,4 @@
-//! Absolute-deadline periodic sleep (DESIGN.md, "Threads and timing").
+//! Absolute-deadline periodic sleep (docs/architecture.md, "rt").
 //!
 //! [`Periodic`] sleeps with `clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME)` to
 //! deadlines `d0, d0 + T, d0 + 2T, ...`, so lateness never accumulates into drift.

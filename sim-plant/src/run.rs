@@ -21,7 +21,7 @@ use pursuit_core::scenario::Scenario;
 use pursuit_interface::cleanup::{self, Tidy};
 use pursuit_interface::{ServiceNames, transport};
 use pursuit_rt::cpus::{ProcessLayout, Role};
-use pursuit_rt::rt::RtReport;
+use pursuit_rt::rt::{RtConfig, RtReport};
 
 use crate::arm::ArmParams;
 use crate::arm_half::{ArmHalf, ArmReport};
@@ -86,25 +86,14 @@ fn join<R>(half: &'static str, h: Option<Handle<R>>) -> Result<Option<R>, RunErr
     }
 }
 
-/// Runs the halves asked for until `stop` is set (or the duration passes).
-pub fn run(opts: RunOptions, stop: &Arc<AtomicBool>) -> Result<RunReport, RunError> {
-    if !opts.arm && !opts.scene {
-        return Err(RunError::NothingToRun);
-    }
-    let cfg = &opts.config;
-    let s = &opts.scenario;
-    let names = ServiceNames::new(&cfg.prefix)?;
-    let ice =
-        transport::iceoryx2_config(&names, cfg.iceoryx2_config.as_deref()).map_err(|source| {
-            RunError::Interface {
-                half: "config",
-                source,
-            }
-        })?;
-    let scene_rate = cfg.scene.rate_hz.unwrap_or(s.sensor.rate_hz);
-    let rt = cfg.rt_settings();
-    // Before any thread: they inherit it.
-    let layout = ProcessLayout::of(Role::Peer, &rt);
+/// The halves `opts` asks for, built from the scenario and the config.
+fn halves(
+    opts: &RunOptions,
+    ice: &iceoryx2::prelude::Config,
+    names: &ServiceNames,
+    arm_rt: RtConfig,
+) -> Result<(Option<ArmHalf>, Option<SceneHalf>), RunError> {
+    let (cfg, s) = (&opts.config, &opts.scenario);
     let arm = opts
         .arm
         .then(|| ArmParams::from_scenario(s, &cfg.arm))
@@ -112,7 +101,7 @@ pub fn run(opts: RunOptions, stop: &Arc<AtomicBool>) -> Result<RunReport, RunErr
         .map(|params| ArmHalf {
             params,
             rate_hz: cfg.arm.rate_hz,
-            rt: layout.pin(&rt.thread_config(None)),
+            rt: arm_rt,
             config: ice.clone(),
             names: names.clone(),
         });
@@ -122,67 +111,127 @@ pub fn run(opts: RunOptions, stop: &Arc<AtomicBool>) -> Result<RunReport, RunErr
             grasp_position_mm: s.grasp.position_mm,
             grasp_attitude_rad: s.grasp.attitude_rad,
             sim: SceneSim::from_scenario(s)?,
-            rate_hz: scene_rate,
+            rate_hz: scene_rate(opts),
             config: ice.clone(),
             names: names.clone(),
         })
     } else {
         None
     };
+    Ok((arm, scene))
+}
 
-    let (tx, rx) = mpsc::channel();
-    let mut expected = 0;
-    let mut arm_h = None;
-    let mut scene_h = None;
-    let mut failure = None;
-    if let Some(a) = arm {
-        match spawn("arm", stop, &tx, move |stop, tx| a.run(stop, tx)) {
-            Ok(h) => {
-                arm_h = Some(h);
-                expected += 1;
-            }
-            Err(e) => failure = Some(e),
-        }
-    }
-    if let (Some(sc), None) = (scene, &failure) {
-        match spawn("scene", stop, &tx, move |stop, tx| sc.run(stop, tx)) {
-            Ok(h) => {
-                scene_h = Some(h);
-                expected += 1;
-            }
-            Err(e) => failure = Some(e),
-        }
-    }
-    drop(tx);
-    let mut rt_report = None;
-    let mut start_ns = None;
-    for _ in 0..expected {
-        match rx.recv() {
-            Ok(Ok(Ready::Arm { rt })) => rt_report = Some(rt),
-            Ok(Ok(Ready::Scene { start_ns: s0 })) => start_ns = Some(s0),
-            Ok(Err(e)) => {
-                failure.get_or_insert(e);
-            }
-            Err(_) => {
-                failure.get_or_insert(RunError::Thread {
-                    half: "arm or scene",
-                    reason: "ended before start-up finished".into(),
-                });
+/// The scene's rate: the config's, else the scenario's sensor rate, Hz.
+fn scene_rate(opts: &RunOptions) -> f64 {
+    opts.config
+        .scene
+        .rate_hz
+        .unwrap_or(opts.scenario.sensor.rate_hz)
+}
+
+/// The halves' threads, and what they reported at start-up.
+struct Running {
+    arm: Option<Handle<ArmReport>>,
+    scene: Option<Handle<SceneReport>>,
+    rt: Option<RtReport>,
+    start_ns: Option<u64>,
+}
+
+impl Running {
+    /// Spawns the halves and waits until each has reported its start-up; on a
+    /// failure stops and joins what started and returns the first error.
+    fn start(
+        arm: Option<ArmHalf>,
+        scene: Option<SceneHalf>,
+        stop: &Arc<AtomicBool>,
+    ) -> Result<Self, RunError> {
+        let (tx, rx) = mpsc::channel();
+        let mut me = Self {
+            arm: None,
+            scene: None,
+            rt: None,
+            start_ns: None,
+        };
+        let mut failure = None;
+        if let Some(a) = arm {
+            match spawn("arm", stop, &tx, move |stop, tx| a.run(stop, tx)) {
+                Ok(h) => me.arm = Some(h),
+                Err(e) => failure = Some(e),
             }
         }
-        if failure.is_some() {
-            break;
+        if let (Some(sc), None) = (scene, &failure) {
+            match spawn("scene", stop, &tx, move |stop, tx| sc.run(stop, tx)) {
+                Ok(h) => me.scene = Some(h),
+                Err(e) => failure = Some(e),
+            }
         }
-    }
-    if let Some(e) = failure {
-        stop.store(true, Ordering::Relaxed);
-        let _ = join("arm", arm_h);
-        let _ = join("scene", scene_h);
-        let _ = cleanup::last_one_out(&ice, &names);
-        return Err(e);
+        drop(tx);
+        let expected = usize::from(me.arm.is_some()) + usize::from(me.scene.is_some());
+        for _ in 0..expected {
+            if failure.is_some() {
+                break;
+            }
+            match rx.recv() {
+                Ok(Ok(Ready::Arm { rt })) => me.rt = Some(rt),
+                Ok(Ok(Ready::Scene { start_ns })) => me.start_ns = Some(start_ns),
+                Ok(Err(e)) => failure = Some(e),
+                Err(_) => {
+                    failure = Some(RunError::Thread {
+                        half: "arm or scene",
+                        reason: "ended before start-up finished".into(),
+                    })
+                }
+            }
+        }
+        match failure {
+            None => Ok(me),
+            Some(e) => {
+                stop.store(true, Ordering::Relaxed);
+                let _ = me.join();
+                Err(e)
+            }
+        }
     }
 
-    log_start(&opts, scene_rate, rt_report.as_ref(), start_ns);
+    /// Joins both halves.
+    fn join(self) -> Result<(Option<ArmReport>, Option<SceneReport>), RunError> {
+        let arm = join("arm", self.arm);
+        let scene = join("scene", self.scene);
+        Ok((arm?, scene?))
+    }
+}
+
+/// Runs the halves asked for until `stop` is set (or the duration passes).
+pub fn run(opts: RunOptions, stop: &Arc<AtomicBool>) -> Result<RunReport, RunError> {
+    if !opts.arm && !opts.scene {
+        return Err(RunError::NothingToRun);
+    }
+    let cfg = &opts.config;
+    let names = ServiceNames::new(&cfg.prefix)?;
+    let ice =
+        transport::iceoryx2_config(&names, cfg.iceoryx2_config.as_deref()).map_err(|source| {
+            RunError::Interface {
+                half: "config",
+                source,
+            }
+        })?;
+    let rt = cfg.rt_settings();
+    // Before any thread: they inherit it.
+    let layout = ProcessLayout::of(Role::Peer, &rt);
+    let (arm, scene) = halves(&opts, &ice, &names, layout.pin(&rt.thread_config(None)))?;
+    let running = match Running::start(arm, scene, stop) {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = cleanup::last_one_out(&ice, &names);
+            return Err(e);
+        }
+    };
+    log_start(
+        &opts,
+        scene_rate(&opts),
+        running.rt.as_ref(),
+        running.start_ns,
+    );
     let deadline = opts.duration.map(|d| Instant::now() + d);
     while !stop.load(Ordering::Relaxed) {
         if deadline.is_some_and(|d| Instant::now() >= d) {
@@ -192,15 +241,11 @@ pub fn run(opts: RunOptions, stop: &Arc<AtomicBool>) -> Result<RunReport, RunErr
         std::thread::sleep(Duration::from_millis(5));
     }
     stop.store(true, Ordering::Relaxed);
-    let arm = join("arm", arm_h);
-    let scene = join("scene", scene_h);
+    let joined = running.join();
     drop(layout);
     let tidy = cleanup::last_one_out(&ice, &names);
-    let report = RunReport {
-        arm: arm?,
-        scene: scene?,
-        tidy,
-    };
+    let (arm, scene) = joined?;
+    let report = RunReport { arm, scene, tidy };
     log_end(&report);
     Ok(report)
 }

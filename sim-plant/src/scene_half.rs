@@ -17,11 +17,14 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Sender;
 
-use iceoryx2::prelude::{Config, ipc};
+use iceoryx2::prelude::{Config, Node, ipc};
 use pursuit_core::arm::ArmModel;
 use pursuit_interface::cleanup::reclaim_with;
 use pursuit_interface::reject::FirstOfKind;
-use pursuit_interface::{GroundTruth, Header, JointState, Observation, ServiceNames, transport};
+use pursuit_interface::{
+    GroundTruth, Header, JointState, LatestPublisher, LatestSubscriber, Observation, ServiceNames,
+    transport,
+};
 use pursuit_rt::clock::monotonic_ns;
 use pursuit_rt::timing::Periodic;
 
@@ -82,30 +85,49 @@ fn count_error(errors: &mut u64, e: &transport::InterfaceError) {
     }
 }
 
+/// The scene thread's node, ports and sleeper.
+struct Ports {
+    node: Node<ipc::Service>,
+    states: LatestSubscriber<ipc::Service, JointState>,
+    observations: LatestPublisher<ipc::Service, Observation>,
+    truths: LatestPublisher<ipc::Service, GroundTruth>,
+    periodic: Periodic,
+}
+
 impl SceneHalf {
+    /// Opens the node (reclaiming dead ones) and the ports; the sleeper at the rate.
+    fn open(&self) -> Result<Ports, RunError> {
+        let node = interface(transport::open_node::<ipc::Service>(
+            &self.config,
+            SCENE_NODE,
+        ))?;
+        reclaim_with(&node);
+        Ok(Ports {
+            states: interface(transport::subscriber(&node, &self.names))?,
+            observations: interface(transport::publisher(&node, &self.names))?,
+            truths: interface(transport::publisher(&node, &self.names))?,
+            periodic: Periodic::new(self.rate_hz).map_err(|source| RunError::Rate {
+                half: "scene",
+                source,
+            })?,
+            node,
+        })
+    }
+
     /// Runs until `stop`; reports set-up success or failure on `ready` first.
     pub fn run(
         self,
         stop: &Arc<AtomicBool>,
         ready: &Sender<Result<Ready, RunError>>,
     ) -> Option<SceneReport> {
-        let setup = (|| {
-            let node = interface(transport::open_node::<ipc::Service>(
-                &self.config,
-                SCENE_NODE,
-            ))?;
-            reclaim_with(&node);
-            let states = interface(transport::subscriber::<_, JointState>(&node, &self.names))?;
-            let observations =
-                interface(transport::publisher::<_, Observation>(&node, &self.names))?;
-            let truths = interface(transport::publisher::<_, GroundTruth>(&node, &self.names))?;
-            let periodic = Periodic::new(self.rate_hz).map_err(|source| RunError::Rate {
-                half: "scene",
-                source,
-            })?;
-            Ok((node, states, observations, truths, periodic))
-        })();
-        let (node, states, observations, truths, mut periodic) = match setup {
+        let setup = self.open();
+        let Ports {
+            node,
+            states,
+            observations,
+            truths,
+            mut periodic,
+        } = match setup {
             Ok(s) => s,
             Err(e) => {
                 let _ = ready.send(Err(e));

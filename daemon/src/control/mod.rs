@@ -1,4 +1,4 @@
-//! The control thread (DESIGN.md "Threads and timing"): absolute deadlines at the
+//! The control thread (docs/architecture.md, "daemon"): absolute deadlines at the
 //! control rate; each tick receives the latest joint state and observation, takes a
 //! new plan from the hand-off, steps the guidance, publishes one joint command and
 //! pushes a [`TickRecord`].

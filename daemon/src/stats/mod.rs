@@ -1,4 +1,4 @@
-//! The measured figures the daemon keeps (DESIGN.md, "Measured figures"), in ns.
+//! The measured figures the daemon keeps (docs/architecture.md, "Measured figures"), in ns.
 //!
 //! Data flow, with nothing on the control thread that allocates, locks or logs:
 //!

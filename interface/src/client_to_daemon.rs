@@ -106,25 +106,14 @@ mod tests {
         assert_eq!(offset_of!(ControlRequest, command), 24);
         assert_eq!(offset_of!(ControlRequest, flags), 28);
         let p = ValidationParams::default();
-        let good = ControlRequest::new(Header::new(5, 1, NOW), ControlCommand::Stop);
-        assert_eq!(good.validate(NOW, &p), Ok(ControlCommand::Stop));
-        let cases: [crate::validate::Spoil<ControlRequest>; 4] = [
-            (
-                |m| m.header.protocol_version = 0,
-                RejectReason::ProtocolVersion,
-            ),
+        let good = || ControlRequest::new(Header::new(5, 1, NOW), ControlCommand::Stop);
+        assert_eq!(good().validate(NOW, &p), Ok(ControlCommand::Stop));
+        let cases: &[crate::validate::Spoil<ControlRequest>] = &[
             (|m| m.command = 0, RejectReason::UnknownValue),
             (|m| m.command = 4, RejectReason::UnknownValue),
             (|m| m.flags = 1, RejectReason::UnknownFlags),
         ];
-        for (i, (spoil, want)) in cases.iter().enumerate() {
-            let mut m = good;
-            spoil(&mut m);
-            assert_eq!(
-                m.validate(NOW, &p).map_err(|e| e.reason()),
-                Err(*want),
-                "case {i}"
-            );
-        }
+        let reason = |m: &ControlRequest| m.validate(NOW, &p).err().map(|e| e.reason());
+        crate::validate::assert_refusals(good, |m| &mut m.header, reason, NOW, cases);
     }
 }

@@ -267,7 +267,7 @@ impl DaemonStatus {
                 source_id: src,
             });
         }
-        let rate = validate::within("rate_hz", 0, self.rate_hz, 0.0, 1.0e6, src)?;
+        let rate = validate::within("rate_hz", 0, self.rate_hz, 0.0..=1.0e6, src)?;
         if rate == 0.0 {
             return Err(Rejection::OutOfRange {
                 field: "rate_hz",
@@ -411,15 +411,7 @@ mod tests {
 
     #[test]
     fn each_bad_field_is_refused_with_its_reason() {
-        let cases: [crate::validate::Spoil<DaemonStatus>; 8] = [
-            (
-                |m| m.header.protocol_version = 0,
-                RejectReason::ProtocolVersion,
-            ),
-            (
-                |m| m.header.stamp_ns = NOW + 1_000_000_000,
-                RejectReason::StampInFuture,
-            ),
+        let cases: &[crate::validate::Spoil<DaemonStatus>] = &[
             (|m| m.phase = 5, RejectReason::UnknownValue),
             (|m| m.path = MAX_PATH_INDEX + 1, RejectReason::UnknownValue),
             (|m| m.flags = 1 << 20, RejectReason::UnknownFlags),
@@ -427,11 +419,6 @@ mod tests {
             (|m| m.rate_hz = 0.0, RejectReason::OutOfRange),
             (|m| m.last_error[0] = 0xFF, RejectReason::InvalidText),
         ];
-        assert_eq!(reason(&good()), None);
-        for (i, (spoil, want)) in cases.iter().enumerate() {
-            let mut m = good();
-            spoil(&mut m);
-            assert_eq!(reason(&m), Some(*want), "case {i}");
-        }
+        crate::validate::assert_refusals(good, |m| &mut m.header, reason, NOW, cases);
     }
 }

@@ -191,16 +191,7 @@ mod tests {
 
     #[test]
     fn each_bad_field_is_refused_with_its_reason() {
-        let cases: [crate::validate::Spoil<JointCommand>; 8] = [
-            (
-                |m| m.header.protocol_version = 0,
-                RejectReason::ProtocolVersion,
-            ),
-            (
-                |m| m.header.stamp_ns = NOW + 5_000_000,
-                RejectReason::StampInFuture,
-            ),
-            (|m| m.header.stamp_ns = 1, RejectReason::StampTooOld),
+        let cases: &[crate::validate::Spoil<JointCommand>] = &[
             (|m| m.joint_count = 99, RejectReason::JointCount),
             (|m| m.joint_count = 7, RejectReason::JointCountMismatch),
             (|m| m.flags = 0b10, RejectReason::UnknownFlags),
@@ -210,11 +201,6 @@ mod tests {
             ),
             (|m| m.velocity_rad_s[0] = -51.0, RejectReason::OutOfRange),
         ];
-        assert_eq!(reason(&good()), None);
-        for (i, (spoil, want)) in cases.iter().enumerate() {
-            let mut m = good();
-            spoil(&mut m);
-            assert_eq!(reason(&m), Some(*want), "case {i}");
-        }
+        crate::validate::assert_refusals(good, |m| &mut m.header, reason, NOW, cases);
     }
 }

@@ -310,16 +310,7 @@ mod tests {
 
     #[test]
     fn each_bad_field_is_refused_with_its_reason() {
-        let cases: [crate::validate::Spoil<JointState>; 13] = [
-            (
-                |m| m.header.protocol_version = 2,
-                RejectReason::ProtocolVersion,
-            ),
-            (
-                |m| m.header.stamp_ns = NOW + 10_000_000,
-                RejectReason::StampInFuture,
-            ),
-            (|m| m.header.stamp_ns = 0, RejectReason::StampTooOld),
+        let cases: &[crate::validate::Spoil<JointState>] = &[
             (|m| m.joint_count = 0, RejectReason::JointCount),
             (|m| m.joint_count = 13, RejectReason::JointCount),
             (|m| m.joint_count = 5, RejectReason::JointCountMismatch),
@@ -343,12 +334,7 @@ mod tests {
                 RejectReason::StampInFuture,
             ),
         ];
-        assert_eq!(reason(&good()), None);
-        for (i, (spoil, want)) in cases.iter().enumerate() {
-            let mut m = good();
-            spoil(&mut m);
-            assert_eq!(reason(&m), Some(*want), "case {i}");
-        }
+        crate::validate::assert_refusals(good, |m| &mut m.header, reason, NOW, cases);
     }
 
     #[test]

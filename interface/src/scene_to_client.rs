@@ -235,10 +235,10 @@ impl Evaluation {
         let reach = 2.0 * p.max_abs_coordinate_mm;
         if flags & EVAL_ARM_KNOWN != 0 {
             let e = self.ee_position_error_mm;
-            validate::within("evaluation.ee_position_error_mm", 0, e, 0.0, reach, src)?;
+            validate::within("evaluation.ee_position_error_mm", 0, e, 0.0..=reach, src)?;
             let o = self.ee_orientation_error_rad;
             let pi = core::f64::consts::PI;
-            validate::within("evaluation.ee_orientation_error_rad", 0, o, 0.0, pi, src)?;
+            validate::within("evaluation.ee_orientation_error_rad", 0, o, 0.0..=pi, src)?;
         }
         if flags & EVAL_CLEARANCE_VALID != 0 {
             validate::symmetric(
@@ -335,11 +335,7 @@ mod tests {
 
     #[test]
     fn each_bad_field_is_refused_with_its_reason() {
-        let cases: [crate::validate::Spoil<GroundTruth>; 11] = [
-            (
-                |m| m.header.protocol_version = 0,
-                RejectReason::ProtocolVersion,
-            ),
+        let cases: &[crate::validate::Spoil<GroundTruth>] = &[
             (|m| m.flags = 1 << 9, RejectReason::UnknownFlags),
             (|m| m.obstacle_count = 40, RejectReason::ObstacleCount),
             (|m| m.object_pose[1] = f64::NAN, RejectReason::NotFinite),
@@ -366,11 +362,6 @@ mod tests {
                 RejectReason::NotFinite,
             ),
         ];
-        assert_eq!(reason(&good()), None);
-        for (i, (spoil, want)) in cases.iter().enumerate() {
-            let mut m = good();
-            spoil(&mut m);
-            assert_eq!(reason(&m), Some(*want), "case {i}");
-        }
+        crate::validate::assert_refusals(good, |m| &mut m.header, reason, NOW, cases);
     }
 }

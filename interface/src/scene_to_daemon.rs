@@ -150,7 +150,7 @@ pub(crate) fn check_circle(
     let c = p.max_abs_coordinate_mm;
     let x = validate::symmetric(fields[0], index, x, c, src)?;
     let y = validate::symmetric(fields[1], index, y, c, src)?;
-    let r = validate::within(fields[2], index, r, 0.0, p.max_radius_mm, src)?;
+    let r = validate::within(fields[2], index, r, 0.0..=p.max_radius_mm, src)?;
     if r == 0.0 {
         return Err(Rejection::OutOfRange {
             field: fields[2],
@@ -311,19 +311,7 @@ mod tests {
 
     #[test]
     fn each_bad_field_is_refused_with_its_reason() {
-        let cases: [crate::validate::Spoil<Observation>; 11] = [
-            (
-                |m| m.header.protocol_version = 7,
-                RejectReason::ProtocolVersion,
-            ),
-            (
-                |m| m.header.stamp_ns = NOW + 2_000_000,
-                RejectReason::StampInFuture,
-            ),
-            (
-                |m| m.header.stamp_ns = NOW - 600_000_000,
-                RejectReason::StampTooOld,
-            ),
+        let cases: &[crate::validate::Spoil<Observation>] = &[
             (|m| m.flags = 0b11, RejectReason::UnknownFlags),
             (|m| m.obstacle_count = 33, RejectReason::ObstacleCount),
             (|m| m.object_pose[0] = f64::NAN, RejectReason::NotFinite),
@@ -336,12 +324,7 @@ mod tests {
                 RejectReason::NotFinite,
             ),
         ];
-        assert_eq!(reason(&good()), None);
-        for (i, (spoil, want)) in cases.iter().enumerate() {
-            let mut m = good();
-            spoil(&mut m);
-            assert_eq!(reason(&m), Some(*want), "case {i}");
-        }
+        crate::validate::assert_refusals(good, |m| &mut m.header, reason, NOW, cases);
     }
 
     #[test]

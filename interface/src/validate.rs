@@ -5,6 +5,8 @@
 //! It never allocates and never panics, whatever the bytes (the proptests feed it
 //! arbitrary ones).
 
+use std::ops::RangeInclusive;
+
 use crate::header::Header;
 use crate::header::PROTOCOL_VERSION;
 use crate::reject::Rejection;
@@ -84,16 +86,15 @@ pub(crate) fn symmetric(
     max_abs: f64,
     source_id: u32,
 ) -> Result<f64, Rejection> {
-    within(field, index, value, -max_abs, max_abs, source_id)
+    within(field, index, value, -max_abs..=max_abs, source_id)
 }
 
-/// `value` if it is finite and within `[min, max]`.
+/// `value` if it is finite and within `range`.
 pub(crate) fn within(
     field: &'static str,
     index: usize,
     value: f64,
-    min: f64,
-    max: f64,
+    range: RangeInclusive<f64>,
     source_id: u32,
 ) -> Result<f64, Rejection> {
     if !value.is_finite() {
@@ -104,7 +105,8 @@ pub(crate) fn within(
             source_id,
         });
     }
-    if value < min || value > max {
+    if !range.contains(&value) {
+        let (min, max) = range.into_inner();
         return Err(Rejection::OutOfRange {
             field,
             index,
@@ -167,6 +169,56 @@ pub(crate) fn joint_count(
 #[cfg(test)]
 pub(crate) type Spoil<T> = (fn(&mut T), crate::reject::RejectReason);
 
+/// For the message tests: `reason` (the message's validation at `now`, default
+/// parameters) accepts `good()`, and refuses for its reason a copy of it spoiled by
+/// each of `cases`, and by each header case every message shares: another protocol
+/// version, a stamp too far ahead, a stamp too old (through `header`).
+#[cfg(test)]
+pub(crate) fn assert_refusals<T>(
+    good: impl Fn() -> T,
+    header: fn(&mut T) -> &mut Header,
+    reason: impl Fn(&T) -> Option<crate::reject::RejectReason>,
+    now: u64,
+    cases: &[Spoil<T>],
+) {
+    use crate::reject::RejectReason as R;
+    let p = ValidationParams::default();
+    assert_eq!(reason(&good()), None, "the good message is refused");
+    let header_cases = [
+        (
+            Header {
+                protocol_version: PROTOCOL_VERSION + 1,
+                ..*header(&mut good())
+            },
+            R::ProtocolVersion,
+        ),
+        (
+            Header {
+                stamp_ns: now + p.max_future_ns + 1_000_000,
+                ..*header(&mut good())
+            },
+            R::StampInFuture,
+        ),
+        (
+            Header {
+                stamp_ns: now - p.max_age_ns - 1_000_000,
+                ..*header(&mut good())
+            },
+            R::StampTooOld,
+        ),
+    ];
+    for (h, want) in header_cases {
+        let mut m = good();
+        *header(&mut m) = h;
+        assert_eq!(reason(&m), Some(want), "header {h:?}");
+    }
+    for (i, (spoil, want)) in cases.iter().enumerate() {
+        let mut m = good();
+        spoil(&mut m);
+        assert_eq!(reason(&m), Some(*want), "case {i}");
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -215,9 +267,9 @@ mod tests {
 
     #[test]
     fn range_helpers() {
-        assert_eq!(within("x", 0, 1.0, 0.0, 2.0, 1), Ok(1.0));
+        assert_eq!(within("x", 0, 1.0, 0.0..=2.0, 1), Ok(1.0));
         assert_eq!(
-            within("x", 3, f64::NAN, 0.0, 2.0, 1).map_err(|e| e.reason()),
+            within("x", 3, f64::NAN, 0.0..=2.0, 1).map_err(|e| e.reason()),
             Err(RejectReason::NotFinite)
         );
         assert_eq!(

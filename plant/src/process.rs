@@ -84,6 +84,8 @@ pub fn run_process<P: Plant>(plant: P, o: &Options) -> Result<ProcessReport, Pro
     let names = ServiceNames::new(&o.prefix).map_err(ProcessError::Prefix)?;
     let iceoryx2 =
         iceoryx2_config(&names, o.iceoryx2_config.as_deref()).map_err(ProcessError::Config)?;
+    // Before any thread (the signal handler's too): they inherit it.
+    let layout = ProcessLayout::of(Role::Peer, &o.rt);
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
@@ -98,7 +100,6 @@ pub fn run_process<P: Plant>(plant: P, o: &Options) -> Result<ProcessReport, Pro
             flag.store(true, Ordering::Relaxed);
         });
     }
-    let layout = ProcessLayout::of(Role::Peer, &o.rt);
     let joints = plant.limits().joint_count;
     let guarded = Guarded::new(plant, GuardParams::new(o.watchdog_ms, 0.0, o.rate_hz));
     let config = LoopConfig {

@@ -216,6 +216,27 @@ impl ArmModel {
     }
 }
 
+/// Smallest distance from any link of the arm at `frames` to any obstacle surface, mm.
+pub fn clearance(frames: &Frames, obstacles: &[Obstacle]) -> f64 {
+    nearest_pair(frames, obstacles).0
+}
+
+/// The smallest link-to-obstacle-surface distance (mm), with its link (1-based) and
+/// obstacle index; `(inf, 0, 0)` without obstacles.
+pub fn nearest_pair(frames: &Frames, obstacles: &[Obstacle]) -> (f64, usize, usize) {
+    let mut best = (f64::INFINITY, 0, 0);
+    for k in 1..=frames.links() {
+        let (a, b) = frames.link(k);
+        for (j, o) in obstacles.iter().enumerate() {
+            let d = crate::geometry::segment_point_distance(a, b, o.centre) - o.radius;
+            if d < best.0 {
+                best = (d, k, j);
+            }
+        }
+    }
+    best
+}
+
 fn pad(l: &[f64]) -> [f64; MAX_JOINTS] {
     let mut out = [0.0; MAX_JOINTS];
     out[..l.len()].copy_from_slice(l);

@@ -65,12 +65,7 @@ impl Dls {
             js[(2, c)] *= p.attitude_scale_mm;
         }
         let jjt: Matrix3<f64> = js * js.transpose();
-        let sigma_min = smallest_eigenvalue_sym3(&jjt).max(0.0).sqrt();
-        let mut lambda = p.lambda_min;
-        if sigma_min < p.epsilon && p.epsilon > 0.0 {
-            let r = sigma_min / p.epsilon;
-            lambda += p.lambda_max * (1.0 - r * r);
-        }
+        let (lambda, sigma_min) = damping_of(&jjt, p);
         let a = jjt + Matrix3::identity() * lambda;
         Self {
             j: js,
@@ -104,6 +99,22 @@ impl Dls {
         let jg = self.j * g;
         g - self.j.transpose() * chol_solve(&self.l, &jg)
     }
+}
+
+/// The adaptive damping `lambda` (mm^2) and `sigma_min` (mm) of an already scaled
+/// Jacobian `js` (attitude row times [`DlsParams::attitude_scale_mm`]).
+pub fn damping(js: &Jacobian, p: &DlsParams) -> (f64, f64) {
+    damping_of(&(js * js.transpose()), p)
+}
+
+fn damping_of(jjt: &Matrix3<f64>, p: &DlsParams) -> (f64, f64) {
+    let sigma_min = smallest_eigenvalue_sym3(jjt).max(0.0).sqrt();
+    let mut lambda = p.lambda_min;
+    if sigma_min < p.epsilon && p.epsilon > 0.0 {
+        let r = sigma_min / p.epsilon;
+        lambda += p.lambda_max * (1.0 - r * r);
+    }
+    (lambda, sigma_min)
 }
 
 /// Cholesky factor of a 3 x 3 SPD matrix (lower triangular). Non-positive pivots

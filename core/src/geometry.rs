@@ -264,13 +264,19 @@ pub fn convex_hull(points: &mut [Point], hull: &mut [Point]) -> Result<usize, Ge
 
 /// Distance from `p` to the segment `a b`, mm (to `a` if the segment is a point).
 pub fn segment_point_distance(a: Point, b: Point, p: Point) -> f64 {
+    (p - nearest_on_segment(a, b, p).1).norm()
+}
+
+/// The point of the segment `a b` nearest to `p`: its parameter `t` in `[0, 1]`
+/// (`a + t (b - a)`) and the point itself (`a` if the segment is a point).
+pub fn nearest_on_segment(a: Point, b: Point, p: Point) -> (f64, Point) {
     let ab = b - a;
     let len2 = ab.norm_squared();
     if len2 == 0.0 {
-        return (p - a).norm();
+        return (0.0, a);
     }
     let t = ((p - a).dot(&ab) / len2).clamp(0.0, 1.0);
-    (p - (a + t * ab)).norm()
+    (t, a + t * ab)
 }
 
 #[cfg(test)]

@@ -112,6 +112,12 @@ pub struct SimResult {
     pub ticks: usize,
     /// The first contact of a link with an obstacle, if any.
     pub first_contact: Option<Contact>,
+    /// Times the path in force was changed for another (re-planning).
+    pub path_changes: u64,
+    /// Time the constraints held the arm back (blocked), s.
+    pub blocked_s: f64,
+    /// Ticks in which the avoidance constraints could not all be met.
+    pub relaxed_ticks: usize,
 }
 
 /// A link touching an obstacle (clearance <= 0).
@@ -137,26 +143,7 @@ impl SimResult {
     }
 }
 
-/// Smallest distance from any link of the arm at `frames` to any obstacle surface, mm.
-pub fn clearance(frames: &Frames, obstacles: &[Obstacle]) -> f64 {
-    nearest_pair(frames, obstacles).0
-}
-
-/// The smallest link-to-obstacle-surface distance (mm), with its link (1-based) and
-/// obstacle index; `(inf, 0, 0)` without obstacles.
-pub fn nearest_pair(frames: &Frames, obstacles: &[Obstacle]) -> (f64, usize, usize) {
-    let mut best = (f64::INFINITY, 0, 0);
-    for k in 1..=frames.links() {
-        let (a, b) = frames.link(k);
-        for (j, o) in obstacles.iter().enumerate() {
-            let d = segment_point_distance(a, b, o.centre) - o.radius;
-            if d < best.0 {
-                best = (d, k, j);
-            }
-        }
-    }
-    best
-}
+pub use crate::arm::{clearance, nearest_pair};
 
 /// The distance from link `link` to obstacle `o`'s surface, mm.
 fn link_clearance(frames: &Frames, link: usize, o: &Obstacle) -> f64 {
@@ -216,14 +203,19 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
         final_attitude_error_rad: f64::NAN,
         ticks: 0,
         first_contact: None,
+        path_changes: 0,
+        blocked_s: 0.0,
+        relaxed_ticks: 0,
     };
     let mut last_above_1mm: Option<f64> = Some(0.0);
     let mut in_contact = [false; MAX_OBSTACLES];
     for tick in 0..=ticks {
         let t = tick as f64 * cfg.dt;
         // Observations arrive at their own rate, with noise.
+        let mut new_obs = false;
         if t + 1e-12 >= next_obs {
             next_obs += obs_period;
+            new_obs = true;
             let mut obs = Observation::empty(t);
             let obj = cfg.scene.object_pose(t);
             let dn = noise.point(cfg.noise_mm);
@@ -247,14 +239,20 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
                 planner.observe(&obs);
             }
         }
-        if guidance.wants_plan(t) {
+        // The first plan as soon as the observation phase is over, then (re-planning)
+        // one per new observation, as the daemon's planner thread does.
+        if guidance.wants_plan(t) && (guidance.plan().is_none() || new_obs) {
             let frames = cfg.true_arm.frames(&q);
             if let Some(plan) = planner.plan(&frames, cfg.true_arm.reach()) {
-                guidance.set_plan(plan);
-                res.predicted_paths = planner.predicted_paths().to_vec();
+                let first = guidance.plan().is_none();
+                guidance.offer_plan(plan, t);
+                if first {
+                    res.predicted_paths = planner.predicted_paths().to_vec();
+                }
             }
         }
         let out = guidance.tick(t, &q, cfg.dt);
+        res.relaxed_ticks += usize::from(out.relaxed);
 
         // Evaluate the true arm before it moves.
         let frames = cfg.true_arm.frames(&q);
@@ -347,5 +345,7 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
         q = out.command;
     }
     res.plan = guidance.plan().copied();
+    res.path_changes = guidance.path_changes();
+    res.blocked_s = guidance.blocked_s();
     Ok(res)
 }

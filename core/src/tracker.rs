@@ -1,24 +1,24 @@
 //! One control tick (the tracking part of Fig. 8): task-space law, feedforward,
-//! end-effector avoidance, DLS, null-space avoidance, joint limits.
+//! end-effector shaping, then the avoidance method's joint step.
 //!
 //! ```text
 //! e      = X_goal - X                         (attitude wrapped)
-//! dX     = law(e, |v_goal|, dt) + v_goal dt   (eqs. 2-5 or 7-10)
-//! dX_xy  = LRCM(dX_xy)  or  dX_xy + F_apf dt  (eqs. 23-28 / 32)
-//! dX_psi += last-link turn-away rate * dt     (ours: `avoid::last_link`)
-//! dTheta = J* dX + (I - J* J) g dt            (eqs. 4, 29-30)
-//! Theta  = clamp(Theta + dTheta)              (eq. 6, joint and speed limits)
+//! dX     = law(e, |v_goal|, dt) + v_goal dt   (eqs. 2-5 or 7-10), speed-capped
+//! dX_xy  = LRCM(dX_xy)  or  dX_xy + F_apf dt  (eqs. 23-28 / 32; `ee_avoidance`)
+//! Theta  = method(dX)                         (avoid::Method: the paper's DLS + null
+//!                                              space + guard, or the constrained QP)
 //! ```
 //!
 //! [`Tracker::tick`] allocates nothing and reads no clock: `dt` comes in.
 
 use crate::arm::{ArmModel, JointLimits};
-use crate::avoid::{AvoidParams, EeAvoidance, apf, last_link, lrcm, nullspace};
+use crate::avoid::{AvoidParams, Avoider, EeAvoidance, Method, MethodOutput, Step, apf, lrcm};
 use crate::control::{ControlLaw, TaskController};
-use crate::dls::{Dls, DlsParams};
+use crate::dls::DlsParams;
 use crate::types::*;
 
-/// Everything that shapes a tick, with the paper's values by default.
+/// Everything that shapes a tick, with the paper's values by default (the paper's
+/// avoidance method included: scenario files default to the constrained one).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackerParams {
     /// Task-space law (default: the virtual controller, Table 5).
@@ -27,22 +27,16 @@ pub struct TrackerParams {
     pub dls: DlsParams,
     /// Avoidance parameters (Table 4).
     pub avoid: AvoidParams,
-    /// End-effector avoidance method.
+    /// End-effector shaping of the task step (LRCM, potential field or none).
     pub ee_avoidance: EeAvoidance,
-    /// Null-space avoidance for the arms (eq. 29) on or off.
-    pub null_space: bool,
+    /// How the joint step keeps the arm off the obstacles.
+    pub method: Method,
     /// Cap on the end-effector's commanded speed, mm/s (the whole planned step,
     /// feedforward included, is scaled down to it). Avoidance needs time to act:
     /// at 400 mm/s the end-effector crosses the 80 mm safe area in 0.2 s. Typical: 400.
     pub max_speed_mm_s: f64,
     /// Cap on the commanded attitude rate, rad/s. Typical: 3.
     pub max_rate_rad_s: f64,
-    /// Contact guard (ours, not the paper's): a step that would bring a link within
-    /// this distance of an obstacle's surface, closer than it is now, is halved
-    /// until it does not (at most four times, then the arm holds), mm. Links then
-    /// never pass through obstacles, whatever the law asks. Negative turns it off.
-    /// Typical: 3.
-    pub contact_margin_mm: f64,
 }
 
 impl Default for TrackerParams {
@@ -52,10 +46,9 @@ impl Default for TrackerParams {
             dls: DlsParams::default(),
             avoid: AvoidParams::default(),
             ee_avoidance: EeAvoidance::Lrcm,
-            null_space: true,
+            method: Method::Paper(crate::avoid::PaperParams::default()),
             max_speed_mm_s: 400.0,
             max_rate_rad_s: 3.0,
-            contact_margin_mm: 3.0,
         }
     }
 }
@@ -80,10 +73,15 @@ pub struct TickOutput {
     pub pose: Pose,
     /// `X_goal - X` before the step.
     pub error: Pose,
+    /// What the avoidance method did.
+    pub method: MethodOutput,
+}
+
+impl TickOutput {
     /// Whether a joint or speed limit cut the step.
-    pub clamped: bool,
-    /// DLS damping used, mm^2.
-    pub lambda: f64,
+    pub fn clamped(&self) -> bool {
+        self.method.clamped
+    }
 }
 
 /// The per-tick controller: a pure struct; the daemon's adapter owns ports and safety.
@@ -94,6 +92,7 @@ pub struct Tracker {
     limits: JointLimits,
     params: TrackerParams,
     law: TaskController,
+    avoider: Avoider,
 }
 
 impl Tracker {
@@ -111,6 +110,7 @@ impl Tracker {
             jacobian_model,
             limits,
             law: TaskController::new(params.law),
+            avoider: Avoider::new(params.method),
             params,
         }
     }
@@ -138,6 +138,41 @@ impl Tracker {
     /// A command that holds `q` (clamped into the limits).
     pub fn hold(&self, q: &Joints) -> Joints {
         self.limits.clamp_step(q, &Joints::zeros(), 0.0).0
+    }
+
+    fn jacobian(&self, q: &Joints, frames: &crate::arm::Frames) -> Jacobian {
+        if self.jacobian_model == self.model {
+            self.model.jacobian(frames)
+        } else {
+            self.jacobian_model.jacobian(&self.jacobian_model.frames(q))
+        }
+    }
+
+    /// One tick that holds `home` and, with a method that avoids while holding,
+    /// keeps the arm out of the obstacles' way (see [`Method::avoids_while_holding`]).
+    pub fn keep_clear(
+        &mut self,
+        q: &Joints,
+        home: &Joints,
+        obstacles: &[Obstacle],
+        dt: f64,
+    ) -> TickOutput {
+        let frames = self.model.frames(q);
+        let pose = frames.pose();
+        let j = self.jacobian(q, &frames);
+        let step = Step {
+            model: &self.model,
+            frames: &frames,
+            jacobian: &j,
+            q,
+            limits: &self.limits,
+            dls: &self.params.dls,
+            avoid: &self.params.avoid,
+            obstacles,
+            dt,
+        };
+        let method = self.avoider.hold(&step, home);
+        output(q, pose, Pose::zeros(), method, dt)
     }
 
     /// One tick from measured joints `q` towards `goal`, avoiding `obstacles`.
@@ -173,90 +208,37 @@ impl Tracker {
             }
             EeAvoidance::Off => {}
         }
-
-        if !matches!(self.params.ee_avoidance, EeAvoidance::Off) {
-            dx.z += last_link::attitude_rate(&frames, obstacles, &self.params.avoid) * dt;
-        }
-        let j = if self.jacobian_model == self.model {
-            self.model.jacobian(&frames)
-        } else {
-            self.jacobian_model.jacobian(&self.jacobian_model.frames(q))
+        let shaping = !matches!(self.params.ee_avoidance, EeAvoidance::Off);
+        let j = self.jacobian(q, &frames);
+        let step = Step {
+            model: &self.model,
+            frames: &frames,
+            jacobian: &j,
+            q,
+            limits: &self.limits,
+            dls: &self.params.dls,
+            avoid: &self.params.avoid,
+            obstacles,
+            dt,
         };
-        let dls = Dls::new(&j, &self.params.dls);
-        let mut dq = dls.solve(&dx);
-        if self.params.null_space && !obstacles.is_empty() {
-            let g = nullspace::gradient(&self.model, &frames, obstacles, &self.params.avoid) * dt;
-            dq += dls.project_null(&g);
-        }
-        let (mut command, mut clamped) = self.limits.clamp_step(q, &dq, dt);
-        if self.params.contact_margin_mm >= 0.0 && !obstacles.is_empty() {
-            let margin = self.params.contact_margin_mm;
-            let now = link_clearances(&frames, obstacles);
-            // No point of the arm moves further than sum |dq_i| * reach in a step:
-            // obstacles farther than that from every link cannot be reached, and
-            // then the step needs no check at all.
-            let reach = self.model.reach();
-            let may_touch = |cmd: &Joints| {
-                let travel = (cmd - q).abs().sum() * reach;
-                now[..obstacles.len().min(MAX_OBSTACLES)]
-                    .iter()
-                    .any(|c| c - travel < margin)
-            };
-            let mut scale = 1.0;
-            for _ in 0..5 {
-                if !may_touch(&command) {
-                    break;
-                }
-                let next = link_clearances(&self.model.frames(&command), obstacles);
-                if !guard_violated(&now, &next, obstacles.len(), margin) {
-                    break;
-                }
-                scale *= 0.5;
-                clamped = true;
-                command = if scale < 0.06 {
-                    self.hold(q)
-                } else {
-                    self.limits.clamp_step(q, &(dq * scale), dt).0
-                };
-            }
-        }
-        let velocity = if dt > 0.0 {
-            (command - q) / dt
-        } else {
-            Joints::zeros()
-        };
-        TickOutput {
-            command,
-            velocity,
-            pose,
-            error,
-            clamped,
-            lambda: dls.lambda(),
-        }
+        let method = self.avoider.track(&step, shaping, dx);
+        output(q, pose, error, method, dt)
     }
 }
 
-/// Per obstacle, the smallest distance from any link to its surface, mm.
-fn link_clearances(frames: &crate::arm::Frames, obstacles: &[Obstacle]) -> [f64; MAX_OBSTACLES] {
-    let mut out = [f64::INFINITY; MAX_OBSTACLES];
-    for (slot, o) in out.iter_mut().zip(obstacles) {
-        for k in 1..=frames.links() {
-            let (a, b) = frames.link(k);
-            *slot = slot.min(crate::geometry::segment_point_distance(a, b, o.centre) - o.radius);
-        }
+fn output(q: &Joints, pose: Pose, error: Pose, method: MethodOutput, dt: f64) -> TickOutput {
+    let velocity = if dt > 0.0 {
+        (method.command - q) / dt
+    } else {
+        Joints::zeros()
+    };
+    TickOutput {
+        command: method.command,
+        velocity,
+        pose,
+        error,
+        method,
     }
-    out
-}
-
-/// A step violates the contact guard when it brings some link within `margin` of
-/// an obstacle's surface and closer than before.
-fn guard_violated(
-    now: &[f64; MAX_OBSTACLES],
-    next: &[f64; MAX_OBSTACLES],
-    n: usize,
-    margin: f64,
-) -> bool {
-    (0..n.min(MAX_OBSTACLES)).any(|j| next[j] < margin && next[j] < now[j])
 }
 
 #[cfg(test)]

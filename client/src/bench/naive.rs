@@ -15,7 +15,7 @@
 
 use nalgebra::{DMatrix, DVector};
 use pursuit_core::arm::{ArmModel, Frames, JointLimits};
-use pursuit_core::avoid::{EeAvoidance, apf, last_link, lrcm, nullspace};
+use pursuit_core::avoid::{EeAvoidance, Method, PaperParams, apf, last_link, lrcm, nullspace};
 use pursuit_core::control::TaskController;
 use pursuit_core::geometry::segment_point_distance;
 use pursuit_core::tracker::{Goal, TrackerParams};
@@ -49,6 +49,11 @@ impl NaiveTracker {
     /// One tick: the joint command (as `Tracker::tick(..).command`).
     pub fn tick(&mut self, q: &Joints, goal: &Goal, obstacles: &[Obstacle], dt: f64) -> Joints {
         let p = self.params;
+        // The naive tick is the paper's method written the heap way.
+        let pp = match p.method {
+            Method::Paper(pp) => pp,
+            Method::Constrained(_) => PaperParams::default(),
+        };
         let frames = self.model.frames(q);
         let pose = frames.pose();
         let mut error = goal.pose - pose;
@@ -102,7 +107,7 @@ impl NaiveTracker {
             .expect("U and V were computed, eps 0 is not negative");
         let dxs = DVector::from_vec(vec![dx.x, dx.y, dx.z * p.dls.attitude_scale_mm]);
         let mut dq = &j_star * dxs;
-        if p.null_space && !obstacles.is_empty() {
+        if pp.null_space && !obstacles.is_empty() {
             let g = nullspace::gradient(&self.model, &frames, obstacles, &p.avoid) * dt;
             let g = DVector::from_iterator(n, g.iter().take(n).copied());
             let projector = DMatrix::<f64>::identity(n, n) - &j_star * &j;
@@ -113,8 +118,8 @@ impl NaiveTracker {
             dq_fixed[i] = dq[i];
         }
         let (mut command, _) = self.limits.clamp_step(q, &dq_fixed, dt);
-        if p.contact_margin_mm >= 0.0 && !obstacles.is_empty() {
-            let margin = p.contact_margin_mm;
+        if pp.contact_margin_mm >= 0.0 && !obstacles.is_empty() {
+            let margin = pp.contact_margin_mm;
             let now = link_clearances(&self.model.frames(q), obstacles);
             let mut scale = 1.0;
             for _ in 0..5 {

@@ -2,14 +2,21 @@
 
 use anyhow::Result;
 use pursuit_core::control::ControlLaw;
+use pursuit_core::scenario::AvoidanceKind;
 use pursuit_core::sim::{self, SimConfig, SimResult};
 
 /// Control step of every reproduction, s: the daemon's default 1 kHz.
 pub const DT: f64 = 0.001;
 
-/// The simulation of a built-in scenario.
+/// The simulation of a built-in scenario with the paper's algorithm
+/// (`controller.avoidance = "paper"`, `planner.replan = false`: plan once,
+/// `planner.arc_approach = false`: straight at the goal): the
+/// reproduction is of the paper, whatever the scenario's defaults are.
 pub fn config(name: &str) -> Result<SimConfig> {
-    let s = crate::scenarios::load(name)?;
+    let mut s = crate::scenarios::load(name)?;
+    s.controller.avoidance = AvoidanceKind::Paper;
+    s.planner.replan = false;
+    s.planner.arc_approach = false;
     Ok(s.sim_config(DT)?)
 }
 

@@ -84,6 +84,12 @@ pub struct SceneSummary {
     pub final_orientation_error_rad: f64,
     /// The first contact, if any.
     pub first_contact: Option<ContactSummary>,
+    /// Times the path in force was changed for another (re-planning).
+    pub path_changes: u64,
+    /// Time the constraints held the arm back, s.
+    pub blocked_s: f64,
+    /// Ticks in which the avoidance constraints could not all be met.
+    pub relaxed_ticks: usize,
     /// Scene length, s.
     pub duration_s: f64,
     /// Control ticks run.
@@ -124,6 +130,9 @@ pub fn summary(r: &SceneRun) -> SceneSummary {
             obstacle: obstacle_name(&r.scenario, c.obstacle),
             depth_mm: round(c.depth_mm, 3),
         }),
+        path_changes: res.path_changes,
+        blocked_s: round(res.blocked_s, 3),
+        relaxed_ticks: res.relaxed_ticks,
         duration_s: r.config.duration_s,
         ticks: res.ticks,
     }
@@ -153,6 +162,11 @@ pub fn summary_text(s: &SceneSummary) -> String {
         s.collisions,
         s.final_position_error_mm,
         s.final_orientation_error_rad,
+    );
+    let _ = writeln!(
+        t,
+        "path changes {}  blocked {:.2} s  constraints relaxed in {} ticks",
+        s.path_changes, s.blocked_s, s.relaxed_ticks
     );
     if let Some(c) = &s.first_contact {
         let _ = writeln!(

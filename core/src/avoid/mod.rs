@@ -14,15 +14,164 @@
 //! for `d = 0`, coincident points and zero steps; see each function).
 
 pub mod apf;
+pub mod constrained;
 pub mod last_link;
 pub mod lrcm;
 pub mod nullspace;
+pub mod paper;
 
 #[cfg(test)]
 mod fig10;
 
-/// How the end-effector avoids obstacles near it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+use crate::arm::{ArmModel, Frames, JointLimits};
+use crate::dls::DlsParams;
+use crate::types::{Jacobian, Joints, Obstacle, Pose};
+pub use constrained::{Constrained, ConstrainedParams};
+pub use paper::{Paper, PaperParams};
+
+/// How the arm keeps off the obstacles: one of the registered methods, with its
+/// parameters (the scenario's `controller.avoidance`).
+///
+/// **Adding a method:** write its module (a state struct with `new(params)`,
+/// `track` and `hold`, like [`constrained`]), then add one variant here and in
+/// [`Avoider`] and one arm in each `match` of this file. Nothing else changes: the
+/// tracker, the guidance, the simulator and the daemon call [`Avoider`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// The paper's: LRCM / potential field for the end-effector, the null space for
+    /// the arms, the contact guard ([`paper`]).
+    Paper(PaperParams),
+    /// Ours: every near link-obstacle pair and the joint limits as constraints of a
+    /// per-tick QP ([`constrained`]).
+    Constrained(ConstrainedParams),
+}
+
+impl Default for Method {
+    fn default() -> Self {
+        Method::Constrained(ConstrainedParams::default())
+    }
+}
+
+impl Method {
+    /// The name used in scenario files and reports.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Paper(_) => "paper",
+            Method::Constrained(_) => "constrained",
+        }
+    }
+
+    /// Whether the method moves the arm out of the way while it holds (observation
+    /// phase, hold).
+    pub fn avoids_while_holding(&self) -> bool {
+        match self {
+            Method::Paper(_) => false,
+            Method::Constrained(_) => true,
+        }
+    }
+}
+
+/// What a method needs for one tick. Everything in the controller's model; `dt` in s.
+#[derive(Debug, Clone, Copy)]
+pub struct Step<'a> {
+    /// The arm's kinematics (critical points, point Jacobians).
+    pub model: &'a ArmModel,
+    /// Its frames at `q`.
+    pub frames: &'a Frames,
+    /// The task Jacobian at `q` (from the Jacobian model).
+    pub jacobian: &'a Jacobian,
+    /// Measured joints, rad.
+    pub q: &'a Joints,
+    /// Joint limits.
+    pub limits: &'a JointLimits,
+    /// DLS parameters (attitude scale, damping).
+    pub dls: &'a DlsParams,
+    /// Avoidance parameters shared by the methods (Table 4).
+    pub avoid: &'a AvoidParams,
+    /// The obstacles (estimated centres, radii, velocities).
+    pub obstacles: &'a [Obstacle],
+    /// Tick length, s.
+    pub dt: f64,
+}
+
+/// What a method made of one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MethodOutput {
+    /// The joint command, rad (within the limits, finite).
+    pub command: Joints,
+    /// A limit (or a joint bound of the QP) cut the step.
+    pub clamped: bool,
+    /// DLS damping used, mm^2 (0 when none).
+    pub lambda: f64,
+    /// The constraints hold the end-effector back from the asked motion this tick.
+    pub blocked_now: bool,
+    /// Pair constraints active at the solution.
+    pub active_pairs: usize,
+    /// Pairs constrained.
+    pub pairs: usize,
+    /// The pairs could not all be met and were relaxed.
+    pub relaxed: bool,
+}
+
+impl MethodOutput {
+    /// A tick that commands `command` and reports nothing else.
+    pub fn hold(command: Joints) -> Self {
+        Self {
+            command,
+            clamped: false,
+            lambda: 0.0,
+            blocked_now: false,
+            active_pairs: 0,
+            pairs: 0,
+            relaxed: false,
+        }
+    }
+}
+
+/// A method with its state: statically dispatched, allocation-free per tick.
+#[derive(Debug, Clone)]
+pub enum Avoider {
+    /// [`Method::Paper`].
+    Paper(Paper),
+    /// [`Method::Constrained`].
+    Constrained(Box<Constrained>),
+}
+
+impl Avoider {
+    /// The state of `method` (built once; the constrained method's QP storage is
+    /// boxed here, never per tick).
+    pub fn new(method: Method) -> Self {
+        match method {
+            Method::Paper(p) => Avoider::Paper(Paper::new(p)),
+            Method::Constrained(p) => Avoider::Constrained(Box::new(Constrained::new(p))),
+        }
+    }
+
+    /// One tracking step for the shaped task step `dx` (mm, mm, rad per tick).
+    /// `turn_last_link`: the end-effector shaping is on (the paper's method adds the
+    /// last link's turn-away then).
+    pub fn track(&mut self, s: &Step<'_>, turn_last_link: bool, dx: Pose) -> MethodOutput {
+        match self {
+            Avoider::Paper(m) => m.track(s, turn_last_link, dx),
+            Avoider::Constrained(m) => m.track(s, dx),
+        }
+    }
+
+    /// One step that holds `home`: the paper's method holds still at `q`; the
+    /// constrained method moves out of an obstacle's way and returns to `home`.
+    pub fn hold(&mut self, s: &Step<'_>, home: &Joints) -> MethodOutput {
+        match self {
+            Avoider::Paper(_) => {
+                MethodOutput::hold(s.limits.clamp_step(s.q, &Joints::zeros(), 0.0).0)
+            }
+            Avoider::Constrained(m) => m.hold(s, home),
+        }
+    }
+}
+
+/// How the end-effector avoids obstacles near it (scenario: `"lrcm"`, `"apf"`, `"off"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum EeAvoidance {
     /// The local rotation coordinate method (the paper's).
     #[default]

@@ -1,9 +1,33 @@
 //! Control side of the synthetic algorithm: phases, estimates, goal, tick.
+//!
+//! - **Phases.** `waiting` (no object seen) -> `observing` (the history fills; the
+//!   arm holds its posture) -> `tracking` (a plan is in force) -> `grasped`;
+//!   `holding` while the adapter reports a fault or a hold request.
+//! - **Holding clear.** While observing or holding, a method that avoids while
+//!   holding ([`crate::avoid::Method::avoids_while_holding`]) keeps the arm at its
+//!   hold posture but moves it out of the way of an obstacle that comes at it, and
+//!   back; obstacle estimates older than `obstacles_fresh_s` are not trusted and the
+//!   arm holds still.
+//! - **Goal.** On a via path, first a via point, then the object. With the paper's
+//!   method the via point is the via obstacle's centre (LRCM turns the end-effector
+//!   round it); with a method that avoids by constraints it is a point
+//!   `via_offset_mm` outside the obstacle's surface, on its far side from the direct
+//!   line (fixed when the path is taken), so the end-effector goes round it instead
+//!   of pressing on it.
+//! - **Blocked.** The method reports each tick whether the constraints hold the
+//!   end-effector back; `blocked_after_s` of it in a row is *blocked*, reported and
+//!   timed.
+//! - **Re-planning** ([`ReplanParams`]): every plan is offered
+//!   ([`Guidance::offer_plan`]). The path in force is kept while the plans find it
+//!   feasible and the arm is not stalled; after `infeasible_plans` plans in a row
+//!   without it, or `stall_s` blocked, the best other feasible path is taken, no
+//!   sooner than `min_dwell_s` after the last change. Changes are counted.
 
+use super::retreat::Retreat;
 use super::{Observation, PathChoice, Phase, PipelineParams, PlanOutcome};
 use crate::arm::{ArmModel, JointLimits};
 use crate::estimate::TrackEstimator;
-use crate::tracker::{Goal, Tracker};
+use crate::tracker::{Goal, TickOutput, Tracker};
 use crate::types::*;
 
 /// What one guidance tick produced.
@@ -19,10 +43,18 @@ pub struct GuidanceOutput {
     pub pose: Pose,
     /// Estimated object pose minus `pose` (zero when no object is known).
     pub object_error: Pose,
-    /// The goal was the via obstacle (first leg of a `C_k`, k >= 2).
+    /// The goal was the via point (first leg of a `C_k`, k >= 2).
     pub via_leg: bool,
     /// A limit cut the step.
     pub clamped: bool,
+    /// The constraints have held the end-effector back for `blocked_after_s`.
+    pub blocked: bool,
+    /// The avoidance constraints could not all be met this tick and were relaxed.
+    pub relaxed: bool,
+    /// The arm moved clear of an obstacle while holding (observing or holding).
+    pub evading: bool,
+    /// The arm is backing out to a posture with room after being blocked.
+    pub retreating: bool,
 }
 
 /// Phase machine and per-tick goal. Allocation-free.
@@ -38,8 +70,18 @@ pub struct Guidance {
     current: [Obstacle; MAX_OBSTACLES],
     plan: Option<PlanOutcome>,
     via_done: bool,
+    via_side: Point,
+    last_ee: Point,
     observe_start: Option<f64>,
     held: bool,
+    home: Option<Joints>,
+    blocked_for_s: f64,
+    blocked_total_s: f64,
+    infeasible_streak: usize,
+    last_change_t: f64,
+    path_changes: u64,
+    retreat: Retreat,
+    retreating: bool,
 }
 
 impl Guidance {
@@ -62,8 +104,18 @@ impl Guidance {
             current: [Obstacle::still(Point::zeros(), 0.0); MAX_OBSTACLES],
             plan: None,
             via_done: false,
+            via_side: Point::zeros(),
+            last_ee: Point::zeros(),
             observe_start: None,
             held: false,
+            home: None,
+            blocked_for_s: 0.0,
+            blocked_total_s: 0.0,
+            infeasible_streak: 0,
+            last_change_t: f64::NEG_INFINITY,
+            path_changes: 0,
+            retreat: Retreat::new(params.retreat),
+            retreating: false,
         }
     }
 
@@ -80,6 +132,21 @@ impl Guidance {
     /// The per-tick controller.
     pub fn tracker(&self) -> &Tracker {
         &self.tracker
+    }
+
+    /// Times the path in force was changed for another.
+    pub fn path_changes(&self) -> u64 {
+        self.path_changes
+    }
+
+    /// Time spent blocked so far, s.
+    pub fn blocked_s(&self) -> f64 {
+        self.blocked_total_s
+    }
+
+    /// Times the arm backed out after being blocked.
+    pub fn retreats(&self) -> u64 {
+        self.retreat.count()
     }
 
     /// Takes a new observation (call once per observation, not per tick).
@@ -99,17 +166,85 @@ impl Guidance {
         }
     }
 
-    /// Hands over a plan from the planner side. Only the first plan of a run is
-    /// followed (the path is committed once tracking starts); later ones are ignored.
+    /// Hands over a plan from the planner side at time `t` (s). The first plan is
+    /// taken; later ones are weighed against the path in force when re-planning is
+    /// on (see the module documentation), else ignored.
     pub fn set_plan(&mut self, plan: PlanOutcome) {
-        if self.plan.is_none() {
-            self.plan = Some(plan);
+        let t = plan.t;
+        self.offer_plan(plan, t);
+    }
+
+    /// [`Guidance::set_plan`] at time `t`.
+    pub fn offer_plan(&mut self, plan: PlanOutcome, t: f64) {
+        let Some(current) = self.plan else {
+            self.adopt(plan, plan.choice, t);
+            return;
+        };
+        let r = self.params.replan;
+        if !r.enabled {
+            return;
+        }
+        let way = self.way_in_force(&current);
+        if plan.allows(&way) {
+            self.infeasible_streak = 0;
+        } else {
+            self.infeasible_streak += 1;
+        }
+        let stalled = self.blocked_for_s >= r.stall_s;
+        let infeasible = self.infeasible_streak >= r.infeasible_plans;
+        if !(stalled || infeasible) || t - self.last_change_t < r.min_dwell_s {
+            // Keep the path; follow the newest prediction of the grasp point.
+            if let Some(p) = &mut self.plan {
+                p.grasp_point = plan.grasp_point;
+            }
+            return;
+        }
+        if let Some(next) = plan.ranked().iter().find(|c| !c.same_way(&way)) {
+            self.adopt(plan, *next, t);
+            self.path_changes += 1;
         }
     }
 
-    /// Whether the planner should deliver a plan now (observation phase over).
+    /// The way the arm is going: the plan's, or direct once past the via point.
+    fn way_in_force(&self, plan: &PlanOutcome) -> PathChoice {
+        if self.via_done {
+            PathChoice::Direct
+        } else {
+            plan.choice
+        }
+    }
+
+    fn adopt(&mut self, plan: PlanOutcome, choice: PathChoice, t: f64) {
+        self.plan = Some(PlanOutcome { choice, ..plan });
+        self.via_done = false;
+        self.infeasible_streak = 0;
+        self.blocked_for_s = 0.0;
+        self.last_change_t = t;
+        self.via_side = Point::zeros();
+        if let PathChoice::Via { obstacle, .. } = choice
+            && let Some((b, _)) = self.obstacles.get(obstacle).and_then(|e| e.at(t))
+        {
+            // The far side from the line between the end-effector and the grasp
+            // point: fixed now, so the via point does not flip as the arm moves.
+            let ee = self.last_ee;
+            let line = plan.grasp_point - ee;
+            let off = b.xy() - ee;
+            let normal = Point::new(-line.y, line.x);
+            let n = normal.norm();
+            if n > 1e-9 {
+                let side = if normal.dot(&off) >= 0.0 { 1.0 } else { -1.0 };
+                self.via_side = normal / n * side;
+            }
+        }
+        if self.plan.is_some() && self.phase == Phase::Tracking {
+            self.tracker.reset();
+        }
+    }
+
+    /// Whether the planner should deliver a plan now: the observation phase is over
+    /// and either no plan is in force or re-planning is on.
     pub fn wants_plan(&self, t: f64) -> bool {
-        self.plan.is_none()
+        (self.plan.is_none() || self.params.replan.enabled)
             && self.params.prediction
             && self
                 .observe_start
@@ -122,6 +257,7 @@ impl Guidance {
     pub fn set_hold(&mut self, hold: bool) {
         if hold != self.held {
             self.held = hold;
+            self.home = None;
             self.tracker.reset();
         }
     }
@@ -142,81 +278,125 @@ impl Guidance {
         n
     }
 
-    /// One tick at time `t` (s, same clock as the observations) from measured
-    /// joints `q`, lasting `dt` s.
-    pub fn tick(&mut self, t: f64, q: &Joints, dt: f64) -> GuidanceOutput {
+    /// Whether every obstacle estimate has an observation within `obstacles_fresh_s`.
+    fn obstacles_fresh(&self, t: f64) -> bool {
+        let fresh = self.params.obstacles_fresh_s;
+        self.obstacles[..self.count]
+            .iter()
+            .all(|e| e.last_time().is_some_and(|l| t - l <= fresh))
+    }
+
+    /// A holding tick: still, or clear of the obstacles (see the module doc).
+    fn hold_tick(
+        &mut self,
+        t: f64,
+        q: &Joints,
+        dt: f64,
+        phase: Phase,
+        err: Pose,
+    ) -> GuidanceOutput {
         let pose = self.tracker.model().pose(q);
-        let hold = |s: &Self, phase: Phase, err: Pose| GuidanceOutput {
-            command: s.tracker.hold(q),
-            velocity: Joints::zeros(),
+        let home = *self.home.get_or_insert(*q);
+        let avoid = self.params.tracker.method.avoids_while_holding()
+            && self.count > 0
+            && self.obstacles_fresh(t);
+        let (command, velocity, out) = if avoid {
+            let n = self.obstacles_at(t);
+            let out = self.tracker.keep_clear(q, &home, &self.current[..n], dt);
+            (out.command, out.velocity, Some(out))
+        } else {
+            (self.tracker.hold(q), Joints::zeros(), None)
+        };
+        self.phase = phase;
+        GuidanceOutput {
+            command,
+            velocity,
             phase,
             pose,
             object_error: err,
             via_leg: false,
-            clamped: false,
-        };
+            clamped: out.is_some_and(|o| o.clamped()),
+            blocked: false,
+            relaxed: out.is_some_and(|o| o.method.relaxed),
+            evading: out.is_some_and(|o| (o.command - home).abs().max() > 1e-6),
+            retreating: false,
+        }
+    }
+
+    /// One tick at time `t` (s, same clock as the observations) from measured
+    /// joints `q`, lasting `dt` s.
+    pub fn tick(&mut self, t: f64, q: &Joints, dt: f64) -> GuidanceOutput {
+        let pose = self.tracker.model().pose(q);
+        self.last_ee = pose.xy();
         let Some((obj, obj_v)) = self.object.at(t) else {
-            self.phase = if self.held {
+            let phase = if self.held {
                 Phase::Holding
             } else {
                 Phase::Waiting
             };
-            return hold(self, self.phase, Pose::zeros());
+            return self.hold_tick(t, q, dt, phase, Pose::zeros());
         };
         let mut object_error = obj - pose;
         object_error.z = wrap_angle(object_error.z);
         if self.held {
-            self.phase = Phase::Holding;
-            return hold(self, Phase::Holding, object_error);
+            return self.hold_tick(t, q, dt, Phase::Holding, object_error);
         }
         match self.phase {
             Phase::Waiting | Phase::Holding | Phase::Observing => {
                 if !self.params.prediction {
-                    self.plan.get_or_insert(PlanOutcome {
-                        t,
-                        choice: PathChoice::Direct,
-                        grasp_point: obj.xy(),
-                        feasible: true,
-                    });
+                    if self.plan.is_none() {
+                        self.plan = Some(PlanOutcome::only(t, PathChoice::Direct, obj.xy()));
+                    }
                     self.phase = Phase::Tracking;
                 } else if self.plan.is_some() {
                     self.phase = Phase::Tracking;
                 } else {
                     self.observe_start.get_or_insert(t);
-                    self.phase = Phase::Observing;
-                    return hold(self, Phase::Observing, object_error);
+                    return self.hold_tick(t, q, dt, Phase::Observing, object_error);
                 }
+                self.home = None;
             }
             Phase::Tracking | Phase::Grasped => {}
         }
 
         let n = self.obstacles_at(t);
-        let mut goal = Goal {
-            pose: obj,
-            velocity: obj_v,
-        };
-        let mut via_leg = false;
-        if let Some(PlanOutcome {
-            choice: PathChoice::Via { obstacle, .. },
-            ..
-        }) = self.plan
-        {
-            if !self.via_done && obstacle < self.count {
-                if let Some((b, bv)) = self.obstacles[obstacle].at(t) {
-                    if (b.xy() - pose.xy()).norm() <= self.params.via_release_mm {
-                        self.via_done = true;
-                        self.tracker.reset();
-                    } else {
-                        goal = Goal {
-                            pose: Pose::new(b.x, b.y, obj.z),
-                            velocity: Pose::new(bv.x, bv.y, obj_v.z),
-                        };
-                        via_leg = true;
-                    }
+        let backs_out = self.params.tracker.method.avoids_while_holding();
+        if backs_out {
+            match self.retreat.active(t, q) {
+                Some(target) => {
+                    self.retreating = true;
+                    let out = self.tracker.keep_clear(q, &target, &self.current[..n], dt);
+                    return GuidanceOutput {
+                        command: out.command,
+                        velocity: out.velocity,
+                        phase: self.phase,
+                        pose,
+                        object_error,
+                        via_leg: false,
+                        clamped: out.clamped(),
+                        blocked: true,
+                        relaxed: out.method.relaxed,
+                        evading: false,
+                        retreating: true,
+                    };
                 }
+                None if self.retreating => {
+                    // Back out done: track afresh.
+                    self.retreating = false;
+                    self.blocked_for_s = 0.0;
+                    self.tracker.reset();
+                }
+                None => {}
             }
         }
+        let (goal, via_leg) = self.goal(t, q, &pose, obj, obj_v);
         let out = self.tracker.tick(q, &goal, &self.current[..n], dt);
+        self.account_blocked(&out, dt);
+        if backs_out {
+            let model = *self.tracker.model();
+            self.retreat
+                .after_tick(t, q, self.blocked_for_s, &model, &self.current[..n]);
+        }
         let g = &self.params.grasp;
         if !via_leg
             && object_error.xy().norm() < g.position_mm
@@ -233,7 +413,118 @@ impl Guidance {
             pose,
             object_error,
             via_leg,
-            clamped: out.clamped,
+            clamped: out.clamped(),
+            blocked: self.blocked_for_s >= self.params.blocked_after_s,
+            relaxed: out.method.relaxed,
+            evading: false,
+            retreating: false,
         }
     }
+
+    /// Times how long the constraints have held the arm back.
+    fn account_blocked(&mut self, out: &TickOutput, dt: f64) {
+        if out.method.blocked_now {
+            self.blocked_for_s += dt;
+            if self.blocked_for_s >= self.params.blocked_after_s {
+                self.blocked_total_s += dt;
+            }
+        } else {
+            self.blocked_for_s = 0.0;
+        }
+    }
+
+    /// This tick's goal (see [`Guidance::target`]), along the arc round the base
+    /// when [`super::ApproachParams`] says so.
+    fn goal(&mut self, t: f64, q: &Joints, pose: &Pose, obj: Pose, obj_v: Pose) -> (Goal, bool) {
+        let (goal, via) = self.target(t, pose, obj, obj_v);
+        let a = self.params.approach;
+        if !a.enabled {
+            return (goal, via);
+        }
+        let lim = self.tracker.limits();
+        let carrot = arc_carrot(pose, &goal.pose, q[0], (lim.min[0], lim.max[0]), &a);
+        (
+            carrot.map_or(goal, |pose| Goal {
+                pose,
+                velocity: Pose::zeros(),
+            }),
+            via,
+        )
+    }
+
+    /// The via point while on the first leg of a via path, else the object.
+    /// Returns it and whether it is the via point.
+    fn target(&mut self, t: f64, pose: &Pose, obj: Pose, obj_v: Pose) -> (Goal, bool) {
+        let object = Goal {
+            pose: obj,
+            velocity: obj_v,
+        };
+        let Some(PlanOutcome {
+            choice: PathChoice::Via { obstacle, .. },
+            ..
+        }) = self.plan
+        else {
+            return (object, false);
+        };
+        if self.via_done || obstacle >= self.count {
+            return (object, false);
+        }
+        let Some((b, bv)) = self.obstacles[obstacle].at(t) else {
+            return (object, false);
+        };
+        let beside = self.params.tracker.method.avoids_while_holding();
+        let via = if beside {
+            b.xy() + self.via_side * (self.radii[obstacle] + self.params.via_offset_mm)
+        } else {
+            b.xy()
+        };
+        if (via - pose.xy()).norm() <= self.params.via_release_mm {
+            self.via_done = true;
+            self.tracker.reset();
+            return (object, false);
+        }
+        (
+            Goal {
+                pose: Pose::new(via.x, via.y, obj.z),
+                velocity: Pose::new(bv.x, bv.y, obj_v.z),
+            },
+            true,
+        )
+    }
+}
+
+/// The carrot of [`super::ApproachParams`] for an end-effector at `ee` heading for
+/// `goal`, with the base joint at `q1` within `limits`; `None` when the goal is
+/// within `straight_within_rad` of the end-effector's bearing.
+fn arc_carrot(
+    ee: &Pose,
+    goal: &Pose,
+    q1: f64,
+    limits: (f64, f64),
+    a: &super::ApproachParams,
+) -> Option<Pose> {
+    let (re, rg) = (ee.xy().norm(), goal.xy().norm());
+    if re < 1e-6 || rg < 1e-6 {
+        return None;
+    }
+    let (te, tg) = (ee.y.atan2(ee.x), goal.y.atan2(goal.x));
+    let mut turn = wrap_angle(tg - te);
+    if turn.abs() < a.straight_within_rad {
+        return None;
+    }
+    // The base joint turns with the bearing: take the other way round when the
+    // short one would run it past a limit.
+    let after = q1 + turn;
+    if after > limits.1 || after < limits.0 {
+        turn -= turn.signum() * std::f64::consts::TAU;
+    }
+    let step = (a.lead_mm / re).min(turn.abs());
+    let f = step / turn.abs();
+    let bearing = te + turn.signum() * step;
+    let r = re + (rg - re) * f;
+    // The attitude keeps its angle to the bearing, turning towards the goal's.
+    let rel_e = wrap_angle(ee.z - te);
+    let rel_g = wrap_angle(goal.z - tg);
+    let psi = bearing + rel_e + wrap_angle(rel_g - rel_e) * f;
+    Some(Pose::new(r * bearing.cos(), r * bearing.sin(), psi))
 }

@@ -13,9 +13,11 @@
 
 mod guidance;
 mod planning;
+pub mod retreat;
 
 pub use guidance::{Guidance, GuidanceOutput};
 pub use planning::ScenePlanner;
+pub use retreat::RetreatParams;
 
 use crate::planner::PlannerParams;
 use crate::predict::PredictParams;
@@ -90,9 +92,54 @@ pub struct PipelineParams {
     /// Grasp tolerances.
     pub grasp: GraspTolerance,
     /// Along a via path, switch from the via obstacle to the object when the
-    /// end-effector is this close to the obstacle's centre, mm. Paper: the edge of the
-    /// safe area, `R_safe` (80).
+    /// end-effector is this close to the via point (the obstacle's centre with the
+    /// paper's method, the point beside it with the constrained one), mm. Paper: the
+    /// edge of the safe area, `R_safe` (80).
     pub via_release_mm: f64,
+    /// With a method that avoids by constraints, the via point is this far outside
+    /// the via obstacle's surface, on the far side from the direct line, mm.
+    /// Typical: 40.
+    pub via_offset_mm: f64,
+    /// Re-planning while tracking.
+    pub replan: ReplanParams,
+    /// A tick counts as blocked after the constraints held the end-effector back
+    /// for this long, s. Typical: 0.3.
+    pub blocked_after_s: f64,
+    /// In a hold, the arm keeps clear of obstacles seen within this long; older
+    /// estimates are not trusted and the arm holds still, s. Typical: 0.25.
+    pub obstacles_fresh_s: f64,
+    /// Backing out when blocked (with a method that avoids while holding).
+    pub retreat: RetreatParams,
+    /// Swinging round the base towards a goal at another bearing (see
+    /// [`ApproachParams`]).
+    pub approach: ApproachParams,
+}
+
+/// Approach along an arc round the base (ours). A goal at a bearing far from the
+/// end-effector's (seen from the base) is not approached in a straight line, which
+/// runs the end-effector past the base and folds a short arm into its joint
+/// limits; the goal of the tick becomes a point ahead on the spiral from the
+/// end-effector to the goal (a carrot), the way round that the base joint's limits
+/// allow, with the attitude turned along.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ApproachParams {
+    /// On or off (off: straight at the goal, as in the paper).
+    pub enabled: bool,
+    /// Goals less than this far round from the end-effector's bearing are
+    /// approached straight, rad. Typical: 2.
+    pub straight_within_rad: f64,
+    /// How far ahead along the arc the carrot is, mm. Typical: 150.
+    pub lead_mm: f64,
+}
+
+impl Default for ApproachParams {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            straight_within_rad: 2.0,
+            lead_mm: 150.0,
+        }
+    }
 }
 
 impl Default for PipelineParams {
@@ -107,6 +154,18 @@ impl Default for PipelineParams {
             planner: PlannerParams::default(),
             grasp: GraspTolerance::default(),
             via_release_mm: 80.0,
+            via_offset_mm: 40.0,
+            replan: ReplanParams {
+                enabled: false,
+                ..ReplanParams::default()
+            },
+            blocked_after_s: 0.3,
+            obstacles_fresh_s: 0.25,
+            retreat: RetreatParams::default(),
+            approach: ApproachParams {
+                enabled: false,
+                ..ApproachParams::default()
+            },
         }
     }
 }
@@ -165,6 +224,21 @@ impl PathChoice {
     }
 }
 
+/// Feasible paths a plan ranks (the chosen one first).
+pub const MAX_RANKED: usize = 6;
+
+impl PathChoice {
+    /// Whether two choices take the same way (the same via obstacle, or both direct),
+    /// whatever their path numbers (which change as the sweep changes).
+    pub fn same_way(&self, other: &PathChoice) -> bool {
+        match (self, other) {
+            (PathChoice::Direct, PathChoice::Direct) => true,
+            (PathChoice::Via { obstacle: a, .. }, PathChoice::Via { obstacle: b, .. }) => a == b,
+            _ => false,
+        }
+    }
+}
+
 /// What the planner hands the control side.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlanOutcome {
@@ -176,4 +250,61 @@ pub struct PlanOutcome {
     pub grasp_point: Point,
     /// Whether any path was feasible (if not, `choice` is `Direct` as a fallback).
     pub feasible: bool,
+    /// The feasible paths, shortest first (`ranked[0] == choice` when feasible).
+    pub ranked: [PathChoice; MAX_RANKED],
+    /// How many of `ranked` are set.
+    pub ranked_len: usize,
+}
+
+impl PlanOutcome {
+    /// A plan of one path, `choice`, feasible.
+    pub fn only(t: f64, choice: PathChoice, grasp_point: Point) -> Self {
+        let mut ranked = [PathChoice::Direct; MAX_RANKED];
+        ranked[0] = choice;
+        Self {
+            t,
+            choice,
+            grasp_point,
+            feasible: true,
+            ranked,
+            ranked_len: 1,
+        }
+    }
+
+    /// The feasible paths, shortest first.
+    pub fn ranked(&self) -> &[PathChoice] {
+        &self.ranked[..self.ranked_len]
+    }
+
+    /// Whether `c` is among the feasible paths.
+    pub fn allows(&self, c: &PathChoice) -> bool {
+        self.ranked().iter().any(|r| r.same_way(c))
+    }
+}
+
+/// When the control side changes to another path while tracking.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReplanParams {
+    /// Keep planning while tracking and change paths (off: the first plan is kept,
+    /// as in the paper).
+    pub enabled: bool,
+    /// Change when this many plans in a row find the path in force infeasible.
+    /// Typical: 3 (at 50 Hz, 60 ms).
+    pub infeasible_plans: usize,
+    /// Change when the arm has been blocked this long on the path in force, s.
+    /// Typical: 1.
+    pub stall_s: f64,
+    /// No change sooner than this after the last, s (hysteresis). Typical: 1.5.
+    pub min_dwell_s: f64,
+}
+
+impl Default for ReplanParams {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            infeasible_plans: 3,
+            stall_s: 1.0,
+            min_dwell_s: 1.5,
+        }
+    }
 }

@@ -1,6 +1,6 @@
 //! Planner side of the synthetic algorithm: history, prediction, path choice.
 
-use super::{Observation, PathChoice, PipelineParams, PlanOutcome};
+use super::{MAX_RANKED, Observation, PathChoice, PipelineParams, PlanOutcome};
 use crate::arm::Frames;
 use crate::planner::{self, PlanInput};
 use crate::predict::{PredictError, Predictor};
@@ -27,6 +27,8 @@ pub struct ScenePlanner {
     grasp_pts: [Point; MAX_OBSTACLES],
     /// Predicted paths of the last plan: object first, then each obstacle.
     last_paths: Vec<Vec<Point>>,
+    /// The last plan's candidates (kept here: about 8.5 kB, not moved per plan).
+    plan: Box<planner::Plan>,
 }
 
 impl ScenePlanner {
@@ -50,6 +52,7 @@ impl ScenePlanner {
             last_paths: (0..=MAX_OBSTACLES)
                 .map(|_| Vec::with_capacity(hp + pp))
                 .collect(),
+            plan: Box::new(planner::Plan::new()),
         })
     }
 
@@ -163,28 +166,58 @@ impl ScenePlanner {
             obstacles_now: &self.now_pts[..self.count],
             obstacles_at_grasp: &self.grasp_pts[..self.count],
         };
-        let (choice, feasible) = match planner::plan(&input, &self.params.planner) {
-            Ok(plan) => match plan.chosen() {
-                Some(c) => (
-                    match c.via {
-                        None => PathChoice::Direct,
-                        Some(obstacle) => PathChoice::Via {
-                            path: c.path.0,
-                            obstacle,
-                        },
-                    },
-                    true,
-                ),
-                None => (PathChoice::Direct, false),
-            },
-            Err(_) => (PathChoice::Direct, false),
-        };
-        Some(PlanOutcome {
+        let mut out = PlanOutcome {
             t: t_last,
-            choice,
+            choice: PathChoice::Direct,
             grasp_point,
-            feasible,
-        })
+            feasible: false,
+            ranked: [PathChoice::Direct; MAX_RANKED],
+            ranked_len: 0,
+        };
+        let as_choice = |c: &planner::Candidate| match c.via {
+            None => PathChoice::Direct,
+            Some(obstacle) => PathChoice::Via {
+                path: c.path.0,
+                obstacle,
+            },
+        };
+        if let Ok(plan) =
+            planner::plan_into(&input, &self.params.planner, &mut self.plan).map(|_| &self.plan)
+            && let Some(c) = plan.chosen()
+        {
+            out.choice = as_choice(c);
+            out.feasible = true;
+            out.ranked[0] = out.choice;
+            out.ranked_len = 1;
+            // The other feasible paths, shortest first.
+            const CAP: usize = MAX_RANKED - 1;
+            let mut rest = [(f64::INFINITY, PathChoice::Direct); CAP];
+            let mut k = 0;
+            for cand in plan.candidates() {
+                if !cand.feasible || cand.path == c.path {
+                    continue;
+                }
+                if k == CAP && cand.length_mm >= rest[CAP - 1].0 {
+                    continue;
+                }
+                let mut i = if k < CAP {
+                    k += 1;
+                    k - 1
+                } else {
+                    CAP - 1
+                };
+                while i > 0 && rest[i - 1].0 > cand.length_mm {
+                    rest[i] = rest[i - 1];
+                    i -= 1;
+                }
+                rest[i] = (cand.length_mm, as_choice(cand));
+            }
+            for (slot, (_, r)) in out.ranked[1..].iter_mut().zip(&rest[..k]) {
+                *slot = *r;
+            }
+            out.ranked_len = 1 + k;
+        }
+        Some(out)
     }
 
     /// The predicted paths of the last [`ScenePlanner::plan`]: index 0 the object,

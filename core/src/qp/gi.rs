@@ -331,7 +331,9 @@ impl Solver {
 
 fn finite(p: &Problem) -> bool {
     let n = p.n;
-    p.g[..n].iter().all(|r| r[..n].iter().all(|v| v.is_finite()))
+    p.g[..n]
+        .iter()
+        .all(|r| r[..n].iter().all(|v| v.is_finite()))
         && p.a[..n].iter().all(|v| v.is_finite())
         && (0..p.m).all(|i| p.b[i].is_finite() && p.c[i][..n].iter().all(|v| v.is_finite()))
 }

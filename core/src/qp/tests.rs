@@ -14,7 +14,11 @@ use rand_chacha::ChaCha8Rng;
 fn reference(p: &Problem) -> Option<(Vec<f64>, bool)> {
     let (n, m) = (p.vars(), p.constraints());
     let upper: Vec<Vec<f64>> = (0..n)
-        .map(|i| (0..n).map(|j| if j >= i { p.g(i, j) } else { 0.0 }).collect())
+        .map(|i| {
+            (0..n)
+                .map(|j| if j >= i { p.g(i, j) } else { 0.0 })
+                .collect()
+        })
         .collect();
     let q: Vec<f64> = (0..n).map(|i| p.a(i)).collect();
     // c^T x >= b  <=>  -c^T x + s = -b, s >= 0.
@@ -69,7 +73,11 @@ fn random_problem(rng: &mut ChaCha8Rng, n: usize, m: usize) -> Problem {
     let x0: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
     for i in 0..m {
         let row: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
-        let slack = if rng.random_bool(0.5) { 0.0 } else { rng.random_range(0.0..2.0) };
+        let slack = if rng.random_bool(0.5) {
+            0.0
+        } else {
+            rng.random_range(0.0..2.0)
+        };
         let b = dot(&row, &x0) - slack;
         p.push(&row, b, i as u32).expect("room");
     }
@@ -80,7 +88,11 @@ fn check_kkt(p: &Problem, s: &Solver) {
     let n = p.vars();
     let x = s.x();
     for i in 0..p.constraints() {
-        assert!(p.slack(i, x) >= -1e-7, "constraint {i} violated by {}", p.slack(i, x));
+        assert!(
+            p.slack(i, x) >= -1e-7,
+            "constraint {i} violated by {}",
+            p.slack(i, x)
+        );
     }
     // Stationarity: G x + a = sum u_i c_i over the active set.
     let mut grad: Vec<f64> = (0..n)
@@ -89,14 +101,20 @@ fn check_kkt(p: &Problem, s: &Solver) {
     let scale = grad.iter().fold(1.0f64, |m, v| m.max(v.abs()));
     for (&i, &u) in s.active().iter().zip(s.multipliers()) {
         assert!(u >= -1e-9 * scale, "negative multiplier {u}");
-        assert!(p.slack(i, x).abs() <= 1e-7, "active constraint {i} not tight");
+        assert!(
+            p.slack(i, x).abs() <= 1e-7,
+            "active constraint {i} not tight"
+        );
         let (c, _) = p.constraint(i);
         for k in 0..n {
             grad[k] -= u * c[k];
         }
     }
     let res = grad.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    assert!(res <= 1e-7 * scale, "stationarity residual {res} (scale {scale})");
+    assert!(
+        res <= 1e-7 * scale,
+        "stationarity residual {res} (scale {scale})"
+    );
 }
 
 #[test]
@@ -119,7 +137,10 @@ fn random_problems_match_clarabel_and_meet_kkt() {
         let (fo, fr) = (p.objective(solver.x()), p.objective(&want));
         if !accurate {
             // Clarabel stopped short: ours (KKT-checked above) is at least as good.
-            assert!(fo <= fr + 1e-6 * (1.0 + fr.abs()), "case {case}: {fo} vs {fr}");
+            assert!(
+                fo <= fr + 1e-6 * (1.0 + fr.abs()),
+                "case {case}: {fo} vs {fr}"
+            );
             continue;
         }
         strict += 1;
@@ -135,8 +156,14 @@ fn random_problems_match_clarabel_and_meet_kkt() {
             .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
         assert!(dx <= 1e-4, "case {case}: x differs from clarabel's by {dx}");
     }
-    assert!(strict >= 360, "only {strict} of 400 compared at full accuracy");
-    assert!(active_seen > 400, "the cases must exercise active sets ({active_seen})");
+    assert!(
+        strict >= 360,
+        "only {strict} of 400 compared at full accuracy"
+    );
+    assert!(
+        active_seen > 400,
+        "the cases must exercise active sets ({active_seen})"
+    );
 }
 
 #[test]
@@ -189,9 +216,16 @@ fn the_second_solve_of_a_problem_starts_from_the_first_ones_active_set() {
         let first = solver.solve(&p).expect("solves");
         let x1 = solver.x().to_vec();
         let second = solver.solve(&p).expect("solves");
-        assert_eq!(second.warm, second.active, "every active constraint was active before");
+        assert_eq!(
+            second.warm, second.active,
+            "every active constraint was active before"
+        );
         assert!(second.iterations <= first.iterations);
-        let dx = solver.x().iter().zip(&x1).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        let dx = solver
+            .x()
+            .iter()
+            .zip(&x1)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
         assert!(dx < 1e-9, "same problem, another answer ({dx})");
         warm_total += second.warm;
     }

@@ -4,7 +4,7 @@
 //! with the key and the reason.
 
 use crate::arm::{ArmModel, JointLimits, joints_from};
-use crate::avoid::EeAvoidance;
+use crate::avoid::{ConstrainedParams, EeAvoidance, Method, PaperParams};
 use crate::control::{CommonParams, ControlLaw, VirtualParams};
 use crate::geometry::segment_point_distance;
 use crate::pipeline::PipelineParams;
@@ -188,34 +188,148 @@ impl Default for SensorSection {
     }
 }
 
+/// `controller.law`: which task-space law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LawKind {
+    /// The virtual controller (eqs. 7-10).
+    #[default]
+    Virtual,
+    /// The common method (eq. 5).
+    Common,
+}
+
+/// `controller.table`: the virtual controller's parameter set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ParamTable {
+    /// Table 1 (Simulation 1).
+    Table1,
+    /// Table 5 (Simulations 3, 4).
+    #[default]
+    Table5,
+}
+
+/// `controller.avoidance`: which avoidance method (see [`crate::avoid::Method`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AvoidanceKind {
+    /// The paper's: LRCM / potential field, null space, contact guard.
+    Paper,
+    /// Ours: the link-obstacle pairs and joint limits as constraints of a QP.
+    #[default]
+    Constrained,
+}
+
+/// The common method's gain when the file gives no `mu`: the paper's rule
+/// `k_p eta_0 mu_virtual = mu_common` with Table 1 (README, "Controller").
+pub const COMMON_MU: f64 = 0.048;
+
 /// `[controller]`
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerSection {
     /// `"virtual"` (eqs. 7-10) or `"common"` (eq. 5).
-    pub law: String,
+    pub law: LawKind,
     /// Parameter set of the virtual controller: `"table1"` or `"table5"`.
-    pub table: String,
+    pub table: ParamTable,
     /// `mu` per iteration: the common method's gain, or the virtual controller's inner gain.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mu: Option<f64>,
     /// The paper's iteration period, s.
     pub iteration_period_s: f64,
-    /// End-effector avoidance: `"lrcm"`, `"apf"` or `"off"`.
-    pub ee_avoidance: String,
-    /// Null-space avoidance for the arms.
+    /// End-effector shaping of the task step: `"lrcm"`, `"apf"` or `"off"`.
+    pub ee_avoidance: EeAvoidance,
+    /// Null-space avoidance for the arms (the paper's method only).
     pub null_space: bool,
+    /// `"constrained"` (ours) or `"paper"`.
+    pub avoidance: AvoidanceKind,
+    /// Parameters of the constrained method.
+    pub constrained: ConstrainedSection,
 }
 
 impl Default for ControllerSection {
     fn default() -> Self {
         Self {
-            law: "virtual".into(),
-            table: "table5".into(),
+            law: LawKind::Virtual,
+            table: ParamTable::Table5,
             mu: None,
             iteration_period_s: 0.01,
-            ee_avoidance: "lrcm".into(),
+            ee_avoidance: EeAvoidance::Lrcm,
             null_space: true,
+            avoidance: AvoidanceKind::Constrained,
+            constrained: ConstrainedSection::default(),
+        }
+    }
+}
+
+/// `[controller.constrained]`: see [`ConstrainedParams`] for each key.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ConstrainedSection {
+    /// Stopping distance, mm.
+    pub stop_distance_mm: f64,
+    /// Influence distance, mm.
+    pub influence_mm: f64,
+    /// Fastest approach at the influence distance, mm/s.
+    pub approach_mm_s: f64,
+    /// Most pairs constrained per tick.
+    pub max_pairs: usize,
+    /// Margin from each joint limit, rad.
+    pub joint_margin_rad: f64,
+    /// Return rate to the hold posture, 1/s.
+    pub return_gain: f64,
+    /// Comfort distance, mm.
+    pub comfort_mm: f64,
+    /// Speed away asked at the stopping distance, mm/s.
+    pub comfort_speed_mm_s: f64,
+    /// Weight of a pair's wish at the stopping distance (against the task).
+    pub comfort_weight: f64,
+    /// Band before each joint limit in which the joint is asked away, rad.
+    pub limit_band_rad: f64,
+    /// Speed away from a joint limit asked at the limit, rad/s.
+    pub limit_speed_rad_s: f64,
+    /// Weight of a joint's wish at its limit, mm^2.
+    pub limit_weight: f64,
+}
+
+impl Default for ConstrainedSection {
+    fn default() -> Self {
+        let p = ConstrainedParams::default();
+        Self {
+            stop_distance_mm: p.stop_distance_mm,
+            influence_mm: p.influence_mm,
+            approach_mm_s: p.approach_mm_s,
+            max_pairs: p.max_pairs,
+            joint_margin_rad: p.joint_margin_rad,
+            return_gain: p.return_gain,
+            comfort_mm: p.comfort_mm,
+            comfort_speed_mm_s: p.comfort_speed_mm_s,
+            comfort_weight: p.comfort_weight,
+            limit_band_rad: p.limit_band_rad,
+            limit_speed_rad_s: p.limit_speed_rad_s,
+            limit_weight: p.limit_weight,
+        }
+    }
+}
+
+impl ConstrainedSection {
+    /// The method's parameters (the rest at their defaults).
+    pub fn params(&self) -> ConstrainedParams {
+        ConstrainedParams {
+            stop_distance_mm: self.stop_distance_mm,
+            influence_mm: self.influence_mm,
+            approach_mm_s: self.approach_mm_s,
+            max_pairs: self.max_pairs,
+            joint_margin_rad: self.joint_margin_rad,
+            return_gain: self.return_gain,
+            comfort_mm: self.comfort_mm,
+            comfort_speed_mm_s: self.comfort_speed_mm_s,
+            comfort_weight: self.comfort_weight,
+            limit_band_rad: self.limit_band_rad,
+            limit_speed_rad_s: self.limit_speed_rad_s,
+            limit_weight: self.limit_weight,
+            ..ConstrainedParams::default()
         }
     }
 }
@@ -236,8 +350,17 @@ pub struct PlannerSection {
     pub mode: String,
     /// Eq. 22's safety distance delta, mm.
     pub delta_mm: f64,
-    /// Leave the via obstacle for the object at this distance from its centre, mm.
+    /// Leave the via point for the object at this distance from it, mm.
     pub via_release_mm: f64,
+    /// With the constrained method, the via point is this far outside the via
+    /// obstacle's surface, mm.
+    pub via_offset_mm: f64,
+    /// Keep planning while tracking and change paths when the one in force turns
+    /// infeasible or the arm is blocked on it.
+    pub replan: bool,
+    /// Swing round the base towards a goal at another bearing, instead of straight
+    /// at it.
+    pub arc_approach: bool,
 }
 
 impl Default for PlannerSection {
@@ -251,6 +374,9 @@ impl Default for PlannerSection {
             mode: "best".into(),
             delta_mm: 220.0,
             via_release_mm: p.via_release_mm,
+            via_offset_mm: p.via_offset_mm,
+            replan: true,
+            arc_approach: true,
         }
     }
 }
@@ -463,18 +589,6 @@ impl Scenario {
         check("sensor.noise_mm", s.noise_mm, 0.0, 100.0)?;
         check("sensor.noise_rad", s.noise_rad, 0.0, 1.0)?;
         let c = &self.controller;
-        if !matches!(c.law.as_str(), "virtual" | "common") {
-            return Err(invalid(
-                "controller.law",
-                format!("\"{}\" is not one of \"virtual\", \"common\"", c.law),
-            ));
-        }
-        if !matches!(c.table.as_str(), "table1" | "table5") {
-            return Err(invalid(
-                "controller.table",
-                format!("\"{}\" is not one of \"table1\", \"table5\"", c.table),
-            ));
-        }
         if let Some(mu) = c.mu {
             check("controller.mu", mu, 1e-6, 1.0)?;
         }
@@ -484,7 +598,10 @@ impl Scenario {
             1e-4,
             1.0,
         )?;
-        self.ee_avoidance()?;
+        c.constrained
+            .params()
+            .validate()
+            .map_err(|e| invalid(format!("controller.constrained.{}", e.what), e.to_string()))?;
         let p = &self.planner;
         check("planner.observe_s", p.observe_s, 0.1, 60.0)?;
         if !(5..=512).contains(&p.history_points) {
@@ -504,21 +621,10 @@ impl Scenario {
             .map_err(|e| invalid("planner.mode", e.to_string()))?;
         check("planner.delta_mm", p.delta_mm, 0.0, 10_000.0)?;
         check("planner.via_release_mm", p.via_release_mm, 0.0, 10_000.0)?;
+        check("planner.via_offset_mm", p.via_offset_mm, 0.0, 1_000.0)?;
         check("grasp.position_mm", self.grasp.position_mm, 1e-3, 100.0)?;
         check("grasp.attitude_rad", self.grasp.attitude_rad, 1e-5, 1.0)?;
         self.validate_start()
-    }
-
-    fn ee_avoidance(&self) -> Result<EeAvoidance, ScenarioError> {
-        match self.controller.ee_avoidance.as_str() {
-            "lrcm" => Ok(EeAvoidance::Lrcm),
-            "apf" => Ok(EeAvoidance::Apf),
-            "off" => Ok(EeAvoidance::Off),
-            other => Err(invalid(
-                "controller.ee_avoidance",
-                format!("\"{other}\" is not one of \"lrcm\", \"apf\", \"off\""),
-            )),
-        }
     }
 
     /// The scene.
@@ -532,22 +638,34 @@ impl Scenario {
     /// The control law.
     pub fn law(&self) -> ControlLaw {
         let c = &self.controller;
-        if c.law == "common" {
-            ControlLaw::Common(CommonParams {
-                mu: c.mu.unwrap_or(0.048),
+        match c.law {
+            LawKind::Common => ControlLaw::Common(CommonParams {
+                mu: c.mu.unwrap_or(COMMON_MU),
                 iteration_period_s: c.iteration_period_s,
-            })
-        } else {
-            let base = if c.table == "table1" {
-                VirtualParams::table1()
-            } else {
-                VirtualParams::table5()
-            };
-            ControlLaw::Virtual(VirtualParams {
-                mu: c.mu.unwrap_or(base.mu),
-                iteration_period_s: c.iteration_period_s,
-                ..base
-            })
+            }),
+            LawKind::Virtual => {
+                let base = match c.table {
+                    ParamTable::Table1 => VirtualParams::table1(),
+                    ParamTable::Table5 => VirtualParams::table5(),
+                };
+                ControlLaw::Virtual(VirtualParams {
+                    mu: c.mu.unwrap_or(base.mu),
+                    iteration_period_s: c.iteration_period_s,
+                    ..base
+                })
+            }
+        }
+    }
+
+    /// The avoidance method.
+    pub fn method(&self) -> Method {
+        let c = &self.controller;
+        match c.avoidance {
+            AvoidanceKind::Paper => Method::Paper(PaperParams {
+                null_space: c.null_space,
+                ..PaperParams::default()
+            }),
+            AvoidanceKind::Constrained => Method::Constrained(c.constrained.params()),
         }
     }
 
@@ -555,8 +673,8 @@ impl Scenario {
     pub fn pipeline(&self) -> Result<PipelineParams, ScenarioError> {
         let mut p = PipelineParams::default();
         p.tracker.law = self.law();
-        p.tracker.ee_avoidance = self.ee_avoidance()?;
-        p.tracker.null_space = self.controller.null_space;
+        p.tracker.ee_avoidance = self.controller.ee_avoidance;
+        p.tracker.method = self.method();
         p.prediction = self.planner.prediction;
         p.observe_s = self.planner.observe_s;
         p.history_points = self.planner.history_points;
@@ -568,6 +686,9 @@ impl Scenario {
             .map_err(|e: crate::predict::UnknownMode| invalid("planner.mode", e.to_string()))?;
         p.planner.delta_mm = self.planner.delta_mm;
         p.via_release_mm = self.planner.via_release_mm;
+        p.via_offset_mm = self.planner.via_offset_mm;
+        p.replan.enabled = self.planner.replan;
+        p.approach.enabled = self.planner.arc_approach;
         p.grasp.position_mm = self.grasp.position_mm;
         p.grasp.attitude_rad = self.grasp.attitude_rad;
         Ok(p)

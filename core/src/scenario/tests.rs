@@ -26,7 +26,7 @@ fn overrides_reach_any_key_by_its_dotted_path() {
     ])
     .expect("valid overrides");
     assert!(!s.planner.prediction);
-    assert_eq!(s.controller.ee_avoidance, "apf");
+    assert_eq!(s.controller.ee_avoidance, crate::avoid::EeAvoidance::Apf);
     assert_eq!(s.sensor.noise_mm, 1.0);
     assert_eq!(s.obstacles[2].radius_mm, 20.0);
     assert_eq!(s.arm.initial_rad[0], 0.5);

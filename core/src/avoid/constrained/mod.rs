@@ -1,0 +1,483 @@
+//! Avoidance as hard constraints of the per-tick solve (ours; the paper's method is
+//! [`super::paper`]). Each tick solves, for the joint velocity `qd` (rad/s),
+//!
+//! ```text
+//! minimise    |W (J qd - v)|^2 + lambda |qd|^2          (the DLS step, eq. 4, as a least-squares cost)
+//! subject to  n^T (J_p qd - u) >= -xi (d - d_s) / (d_i - d_s)   for each near link-obstacle pair
+//!             max(-qd_max, (q_min + m - q) / dt) <= qd <= min(qd_max, (q_max - m - q) / dt)
+//! ```
+//!
+//! - `v` is the tick's task velocity (the control law's step, feedforward and
+//!   shaping, over `dt`); `W = diag(1, 1, attitude_scale_mm)` and `lambda` (the
+//!   adaptive damping) are those of [`crate::dls`], so with no constraint active the
+//!   step is the DLS step.
+//! - A **pair** is a link (a segment) and an obstacle (a disc) whose surfaces are
+//!   closer than the influence distance `d_i`. `d` is their distance, `n` the unit
+//!   normal from the obstacle's centre to the link's nearest point `p`, `J_p` the
+//!   Jacobian of `p` on its link, `u` the obstacle's estimated velocity. The
+//!   constraint is the velocity damper of Faverjon and Tournassoud (ICRA 1987) with
+//!   the obstacle's own motion, as in NEO (Haviland and Corke, RA-L 2021): the
+//!   distance may shrink at most at `xi (d - d_s) / (d_i - d_s)`, zero at the
+//!   stopping distance `d_s`, and an obstacle that comes at the link makes the link
+//!   move away (the right-hand side turns positive).
+//! - The joint limits, with a margin `m`, and the speed limits are constraints too.
+//!
+//! **When the constraints cannot all be met** (an obstacle pushes a link against a
+//! joint limit or another obstacle), the pairs' constraints are relaxed by one
+//! common slack `s >= 0` with a heavy weight (`row + s >= b`): the arm keeps the
+//! joint limits and violates the pairs as little as it can. [`MethodOutput::relaxed`]
+//! reports it.
+//!
+//! **Hold** ([`Constrained::hold`]): in the observation phase and in a hold, the
+//! cost is `|qd - k (q_home - q)|^2` under the same constraints: the arm stays at
+//! `q_home`, moves out of the way of an obstacle that comes at it, and comes back.
+//!
+//! What the constraints guarantee between two ticks, and under what assumptions,
+//! is in the README ("Safety: what the constraints guarantee").
+
+mod pairs;
+#[cfg(test)]
+mod tests;
+
+use super::{MethodOutput, Step};
+use crate::dls;
+use crate::qp::{MAX_VARS, Problem, QpError, Solver};
+use crate::types::*;
+use pairs::Pairs;
+
+pub use pairs::{MAX_PAIRS, Pair};
+
+/// Parameters of the constrained method.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConstrainedParams {
+    /// Stopping distance `d_s`: the constraints keep every link at least this far
+    /// from every obstacle's surface, mm. Typical: 5.
+    pub stop_distance_mm: f64,
+    /// Influence distance `d_i`: a link and an obstacle closer than this get a
+    /// constraint, mm. Typical: 60.
+    pub influence_mm: f64,
+    /// `xi`: the fastest a link may close on an obstacle at the influence distance,
+    /// mm/s (falls linearly to 0 at `d_s`). Typical: 200.
+    pub approach_mm_s: f64,
+    /// Most link-obstacle constraints per tick, the nearest pairs first (at most
+    /// [`MAX_PAIRS`]). Typical: 32.
+    pub max_pairs: usize,
+    /// Margin kept from each joint limit, rad. Typical: 0.02.
+    pub joint_margin_rad: f64,
+    /// In the observation phase and in a hold, the rate at which the arm returns to
+    /// its hold posture, 1/s. Typical: 2.
+    pub return_gain: f64,
+    /// Weight of the slack that relaxes the pairs when they cannot all be met, as a
+    /// multiple of the largest diagonal entry of the cost. Typical: 1e6.
+    pub slack_weight: f64,
+    /// A tick is blocked when a pair's constraint is active and the end-effector
+    /// moves by less than this fraction of the asked task motion, dimensionless.
+    /// Typical: 0.1.
+    pub blocked_progress: f64,
+    /// Task speeds below this do not count as asking for motion (blocked needs
+    /// them), mm/s. Typical: 5.
+    pub blocked_min_speed_mm_s: f64,
+    /// Comfort distance: within it a link is asked (softly, in the cost) to move
+    /// away from an obstacle, the more the nearer, mm. Typical: 100.
+    pub comfort_mm: f64,
+    /// The speed away asked at the stopping distance, falling linearly to 0 at the
+    /// comfort distance, mm/s. Typical: 40.
+    pub comfort_speed_mm_s: f64,
+    /// Within this of a joint limit the joint is asked (softly) to move away from
+    /// it, rad. Typical: 0.5.
+    pub limit_band_rad: f64,
+    /// The speed away from a joint limit asked at the limit, rad/s. Typical: 1.
+    pub limit_speed_rad_s: f64,
+    /// Weight of a pair's wish at the stopping distance against the task
+    /// (dimensionless: both are squared speeds in mm/s); it falls linearly to 0 at
+    /// the comfort distance. Typical: 0.05.
+    pub comfort_weight: f64,
+    /// Weight of a joint's wish at its limit, mm^2 (rad/s against mm/s; the task's
+    /// weights are the squared lever arms, 1e4 to 1e6 mm^2, so it acts mostly in the
+    /// null space). Typical: 200.
+    pub limit_weight: f64,
+}
+
+impl Default for ConstrainedParams {
+    fn default() -> Self {
+        Self {
+            stop_distance_mm: 5.0,
+            influence_mm: 60.0,
+            approach_mm_s: 200.0,
+            max_pairs: 32,
+            joint_margin_rad: 0.02,
+            return_gain: 2.0,
+            slack_weight: 1e6,
+            blocked_progress: 0.1,
+            blocked_min_speed_mm_s: 5.0,
+            comfort_mm: 100.0,
+            comfort_speed_mm_s: 40.0,
+            limit_band_rad: 0.5,
+            limit_speed_rad_s: 1.0,
+            comfort_weight: 0.05,
+            limit_weight: 200.0,
+        }
+    }
+}
+
+/// Why constrained parameters were refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{what} is {value}: {why}")]
+pub struct ParamError {
+    /// The field.
+    pub what: &'static str,
+    /// Its value.
+    pub value: f64,
+    /// The rule it breaks.
+    pub why: &'static str,
+}
+
+impl ConstrainedParams {
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let e = |what, value, why| Err(ParamError { what, value, why });
+        let p = self;
+        if !(p.stop_distance_mm.is_finite() && p.stop_distance_mm >= 0.0) {
+            return e(
+                "stop_distance_mm",
+                p.stop_distance_mm,
+                "must be finite and >= 0",
+            );
+        }
+        if !(p.influence_mm.is_finite() && p.influence_mm > p.stop_distance_mm) {
+            return e(
+                "influence_mm",
+                p.influence_mm,
+                "must be finite and > stop_distance_mm",
+            );
+        }
+        if !(p.approach_mm_s.is_finite() && p.approach_mm_s > 0.0) {
+            return e("approach_mm_s", p.approach_mm_s, "must be finite and > 0");
+        }
+        if !(1..=MAX_PAIRS).contains(&p.max_pairs) {
+            return e("max_pairs", p.max_pairs as f64, "must be 1 to 64");
+        }
+        if !(p.joint_margin_rad.is_finite() && (0.0..0.5).contains(&p.joint_margin_rad)) {
+            return e(
+                "joint_margin_rad",
+                p.joint_margin_rad,
+                "must be in [0, 0.5)",
+            );
+        }
+        if !(p.return_gain.is_finite() && p.return_gain >= 0.0) {
+            return e("return_gain", p.return_gain, "must be finite and >= 0");
+        }
+        if !(p.slack_weight.is_finite() && p.slack_weight >= 1.0) {
+            return e("slack_weight", p.slack_weight, "must be finite and >= 1");
+        }
+        if !(p.blocked_progress.is_finite() && (0.0..=1.0).contains(&p.blocked_progress)) {
+            return e("blocked_progress", p.blocked_progress, "must be in [0, 1]");
+        }
+        for (what, v) in [
+            ("comfort_mm", p.comfort_mm),
+            ("comfort_speed_mm_s", p.comfort_speed_mm_s),
+            ("limit_band_rad", p.limit_band_rad),
+            ("limit_speed_rad_s", p.limit_speed_rad_s),
+            ("comfort_weight", p.comfort_weight),
+            ("limit_weight", p.limit_weight),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return e(what, v, "must be finite and >= 0");
+            }
+        }
+        if !(p.blocked_min_speed_mm_s.is_finite() && p.blocked_min_speed_mm_s >= 0.0) {
+            return e(
+                "blocked_min_speed_mm_s",
+                p.blocked_min_speed_mm_s,
+                "must be finite and >= 0",
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Key of joint `i`'s lower bound (`+ 1`: upper bound) in the QP.
+const fn box_key(i: usize) -> u32 {
+    2 * i as u32
+}
+/// Key of the slack's bound.
+const SLACK_KEY: u32 = 0xFFFF;
+
+/// The constrained method's state: the QP, its solvers (warm-started) and the pairs.
+#[derive(Debug, Clone)]
+pub struct Constrained {
+    params: ConstrainedParams,
+    pairs: Pairs,
+    problem: Problem,
+    solver: Solver,
+    relaxed_solver: Solver,
+}
+
+/// What the QP of one tick is for.
+#[derive(Debug, Clone, Copy)]
+enum Objective {
+    /// The DLS least-squares cost towards the task step `dx` (per tick).
+    Task(Pose),
+    /// Return to a joint posture.
+    Home(Joints),
+}
+
+impl Constrained {
+    /// The method with `params` (checked by [`ConstrainedParams::validate`]).
+    pub fn new(params: ConstrainedParams) -> Self {
+        Self {
+            params,
+            pairs: Pairs::default(),
+            problem: Problem::default(),
+            solver: Solver::default(),
+            relaxed_solver: Solver::default(),
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &ConstrainedParams {
+        &self.params
+    }
+
+    /// The pairs constrained in the last step.
+    pub fn pairs(&self) -> &[Pair] {
+        self.pairs.as_slice()
+    }
+
+    /// One tracking step towards the shaped task step `dx` (mm, mm, rad per tick).
+    pub fn track(&mut self, s: &Step<'_>, dx: Pose) -> MethodOutput {
+        self.solve(s, Objective::Task(dx))
+    }
+
+    /// One step that holds `home` and keeps the arm clear.
+    pub fn hold(&mut self, s: &Step<'_>, home: &Joints) -> MethodOutput {
+        self.solve(s, Objective::Home(*home))
+    }
+
+    fn solve(&mut self, s: &Step<'_>, objective: Objective) -> MethodOutput {
+        let n = s.limits.n.min(MAX_JOINTS);
+        let dt = s.dt;
+        if !(dt > 0.0 && dt.is_finite()) || n + 1 > MAX_VARS {
+            return MethodOutput::hold(hold_command(s));
+        }
+        let p = self.params;
+        self.pairs.find(s, &p);
+        let (lambda, task) = match objective {
+            Objective::Task(dx) => {
+                let (lambda, v) = self.task_cost(s, n, &dx);
+                (lambda, Some(v))
+            }
+            Objective::Home(home) => {
+                self.home_cost(s, n, &home);
+                (0.0, None)
+            }
+        };
+        self.push_constraints(s, n, false);
+        let mut relaxed = false;
+        let solved = match self.solver.solve(&self.problem) {
+            Ok(_) => Ok(()),
+            Err(QpError::Infeasible { .. }) => {
+                relaxed = true;
+                self.relaxed(s, n)
+            }
+            Err(e) => Err(e),
+        };
+        let solver = if relaxed {
+            &self.relaxed_solver
+        } else {
+            &self.solver
+        };
+        if solved.is_err() {
+            return MethodOutput {
+                relaxed: true,
+                ..MethodOutput::hold(hold_command(s))
+            };
+        }
+        let mut dq = Joints::zeros();
+        for i in 0..n {
+            dq[i] = solver.x()[i] * dt;
+        }
+        let active_pairs = solver.active().iter().filter(|&&c| self.is_pair(c)).count();
+        let (command, clamped_limits) = s.limits.clamp_step(s.q, &dq, dt);
+        let clamped = clamped_limits || solver.active().iter().any(|&c| !self.is_pair(c));
+        let blocked_now = match task {
+            Some(v) if active_pairs > 0 => {
+                self.progress(s, n, &dq, &v) < p.blocked_progress
+                    && v.xy().norm() >= p.blocked_min_speed_mm_s
+            }
+            _ => false,
+        };
+        MethodOutput {
+            command,
+            clamped,
+            lambda,
+            blocked_now,
+            active_pairs,
+            pairs: self.pairs.len(),
+            relaxed,
+        }
+    }
+
+    /// Whether constraint `c` of the problem last solved is a pair's.
+    fn is_pair(&self, c: usize) -> bool {
+        pairs::is_pair_key(self.problem.key(c))
+    }
+
+    /// Fraction of the asked task velocity `v` (scaled, per second) that the step
+    /// `dq` (per tick) makes.
+    fn progress(&self, s: &Step<'_>, n: usize, dq: &Joints, v: &Pose) -> f64 {
+        let scale = s.dls.attitude_scale_mm;
+        let mut done = Pose::zeros();
+        for r in 0..3 {
+            let w = if r == 2 { scale } else { 1.0 };
+            done[r] = w * (0..n).map(|i| s.jacobian[(r, i)] * dq[i]).sum::<f64>() / s.dt;
+        }
+        let want = Pose::new(v.x, v.y, v.z * scale);
+        let w2 = want.norm_squared();
+        if w2 <= 0.0 { 1.0 } else { done.dot(&want) / w2 }
+    }
+
+    /// `G = Js^T Js + lambda I`, `a = -Js^T (W dx / dt)`; returns `lambda` and the
+    /// task velocity `dx / dt`.
+    fn task_cost(&mut self, s: &Step<'_>, n: usize, dx: &Pose) -> (f64, Pose) {
+        let scale = s.dls.attitude_scale_mm;
+        let mut js = *s.jacobian;
+        for c in 0..MAX_JOINTS {
+            js[(2, c)] *= scale;
+        }
+        let (lambda, _) = dls::damping(&js, s.dls);
+        let v = dx / s.dt;
+        let vs = Pose::new(v.x, v.y, v.z * scale);
+        let pr = &mut self.problem;
+        // n <= MAX_JOINTS < MAX_VARS (checked by the caller).
+        let _ = pr.reset(n);
+        for i in 0..n {
+            for k in i..n {
+                let g: f64 = (0..3).map(|r| js[(r, i)] * js[(r, k)]).sum();
+                pr.add_g(i, k, g + if i == k { lambda } else { 0.0 });
+            }
+            pr.add_a(i, -(0..3).map(|r| js[(r, i)] * vs[r]).sum::<f64>());
+        }
+        self.add_wishes(s, n, 1.0);
+        (lambda, v)
+    }
+
+    /// `G = I`, `a = -qd_ref`, `qd_ref = k (home - q)` within the speed limits,
+    /// plus the wishes (scaled to this cost's unit weight per joint).
+    fn home_cost(&mut self, s: &Step<'_>, n: usize, home: &Joints) {
+        let pr = &mut self.problem;
+        let _ = pr.reset(n);
+        for i in 0..n {
+            let vmax = s.limits.max_velocity[i];
+            let r = (self.params.return_gain * (home[i] - s.q[i])).clamp(-vmax, vmax);
+            pr.add_g(i, i, 1.0);
+            pr.add_a(i, -r);
+        }
+        // A joint's weight here is 1 per (rad/s)^2; the task's lever arms are a few
+        // hundred mm, so a pair's wish in mm/s is weighed per (100 mm)^2.
+        self.add_wishes(s, n, 1e-4);
+    }
+
+    /// The soft wishes, added to the cost with weights scaled by `scale`: each pair
+    /// within the comfort distance asks its link to move away along its normal, at
+    /// up to `comfort_speed_mm_s` (a rank-one term on `n^T J_p qd`); each joint
+    /// within `limit_band_rad` of a limit asks to move away from it. Both weights
+    /// fall to 0 at the edge of their band, so the cost is continuous.
+    fn add_wishes(&mut self, s: &Step<'_>, n: usize, scale: f64) {
+        let p = self.params;
+        let band = (p.comfort_mm - p.stop_distance_mm).max(1e-9);
+        for pair in self.pairs.as_slice() {
+            let f = ((p.comfort_mm - pair.distance_mm) / band).clamp(0.0, 1.0);
+            let r2: f64 = pair.row[..n].iter().map(|v| v * v).sum();
+            if f <= 0.0 || r2 <= 1e-12 {
+                continue;
+            }
+            // w (row . qd - v)^2, both in mm/s: G += w row row^T, a -= w v row.
+            let w = scale * p.comfort_weight * f;
+            let v = p.comfort_speed_mm_s * f;
+            for i in 0..n {
+                for k in i..n {
+                    self.problem.add_g(i, k, w * pair.row[i] * pair.row[k]);
+                }
+                self.problem.add_a(i, -w * v * pair.row[i]);
+            }
+        }
+        if p.limit_band_rad > 0.0 {
+            for i in 0..n {
+                let near = |d: f64| ((p.limit_band_rad - d) / p.limit_band_rad).clamp(0.0, 1.0);
+                let (lo, hi) = (
+                    near(s.q[i] - s.limits.min[i]),
+                    near(s.limits.max[i] - s.q[i]),
+                );
+                let f = lo.max(hi);
+                if f > 0.0 {
+                    let w = scale * p.limit_weight * f;
+                    let v = p.limit_speed_rad_s * (lo - hi);
+                    self.problem.add_g(i, i, w);
+                    self.problem.add_a(i, -w * v);
+                }
+            }
+        }
+    }
+
+    /// Joint boxes, then the pairs; with `slack`, variable `n` relaxes the pairs.
+    fn push_constraints(&mut self, s: &Step<'_>, n: usize, slack: bool) {
+        let width = if slack { n + 1 } else { n };
+        let m = self.params.joint_margin_rad;
+        let mut row = [0.0; MAX_VARS];
+        for i in 0..n {
+            let vmax = s.limits.max_velocity[i];
+            let lo = ((s.limits.min[i] + m - s.q[i]) / s.dt).clamp(-vmax, vmax);
+            let hi = ((s.limits.max[i] - m - s.q[i]) / s.dt).clamp(-vmax, vmax);
+            row[..width].fill(0.0);
+            row[i] = 1.0;
+            let _ = self.problem.push(&row[..width], lo, box_key(i));
+            row[i] = -1.0;
+            let _ = self.problem.push(&row[..width], -hi, box_key(i) + 1);
+        }
+        for pair in self.pairs.as_slice() {
+            if pair.distance_mm >= self.params.influence_mm {
+                continue;
+            }
+            row[..width].fill(0.0);
+            row[..n].copy_from_slice(&pair.row[..n]);
+            if slack {
+                row[n] = 1.0;
+            }
+            let _ = self.problem.push(&row[..width], pair.bound, pair.key);
+        }
+        if slack {
+            row[..width].fill(0.0);
+            row[n] = 1.0;
+            let _ = self.problem.push(&row[..width], 0.0, SLACK_KEY);
+        }
+    }
+
+    /// The problem again with one slack on every pair.
+    fn relaxed(&mut self, s: &Step<'_>, n: usize) -> Result<(), QpError> {
+        let mut g = [[0.0; MAX_VARS]; MAX_VARS];
+        let mut a = [0.0; MAX_VARS];
+        for i in 0..n {
+            for k in 0..n {
+                g[i][k] = self.problem.g(i, k);
+            }
+            a[i] = self.problem.a(i);
+        }
+        let big = (0..n).map(|i| g[i][i]).fold(1.0, f64::max) * self.params.slack_weight;
+        self.problem.reset(n + 1)?;
+        for i in 0..n {
+            for k in i..n {
+                self.problem.add_g(i, k, g[i][k]);
+            }
+            self.problem.add_a(i, a[i]);
+        }
+        self.problem.add_g(n, n, big);
+        self.push_constraints(s, n, true);
+        self.relaxed_solver.solve(&self.problem).map(|_| ())
+    }
+}
+
+/// Holding `q` within the limits.
+fn hold_command(s: &Step<'_>) -> Joints {
+    s.limits.clamp_step(s.q, &Joints::zeros(), 0.0).0
+}

@@ -1,0 +1,206 @@
+//! The constrained method: its step meets every constraint, equals the DLS step in
+//! free space, and pushes links away from obstacles that come at them.
+
+use super::*;
+use crate::arm::{ArmModel, JointLimits, joints_from};
+use crate::avoid::AvoidParams;
+use crate::dls::{Dls, DlsParams};
+use crate::sim::clearance;
+use proptest::prelude::*;
+
+struct Arm {
+    model: ArmModel,
+    limits: JointLimits,
+    dls: DlsParams,
+    avoid: AvoidParams,
+}
+
+fn arm() -> Arm {
+    Arm {
+        model: ArmModel::paper(),
+        limits: JointLimits::uniform(6, -2.9, 2.9, 2.0).expect("limits"),
+        dls: DlsParams::default(),
+        avoid: AvoidParams::default(),
+    }
+}
+
+fn step<'a>(
+    a: &'a Arm,
+    frames: &'a crate::arm::Frames,
+    j: &'a Jacobian,
+    q: &'a Joints,
+    obstacles: &'a [Obstacle],
+    dt: f64,
+) -> Step<'a> {
+    Step {
+        model: &a.model,
+        frames,
+        jacobian: j,
+        q,
+        limits: &a.limits,
+        dls: &a.dls,
+        avoid: &a.avoid,
+        obstacles,
+        dt,
+    }
+}
+
+fn q0() -> Joints {
+    joints_from(&[0.3, 0.3, 0.6, 0.5, 0.5, 0.8]).expect("joints")
+}
+
+#[test]
+fn in_free_space_the_step_is_the_dls_step() {
+    let a = arm();
+    let q = q0();
+    let f = a.model.frames(&q);
+    let j = a.model.jacobian(&f);
+    let dx = Pose::new(0.2, -0.1, 0.0005);
+    let mut m = Constrained::new(ConstrainedParams::default());
+    let out = m.track(&step(&a, &f, &j, &q, &[], 0.001), dx);
+    let want = q + Dls::new(&j, &a.dls).solve(&dx);
+    assert!(
+        (out.command - want).norm() < 1e-9,
+        "{:?}",
+        out.command - want
+    );
+    assert_eq!((out.pairs, out.active_pairs, out.relaxed), (0, 0, false));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+    #[test]
+    fn the_step_meets_every_constraint_and_keeps_the_stopping_distance(
+        qs in proptest::collection::vec(-2.0f64..2.0, 6),
+        gx in -900.0f64..900.0, gy in -900.0f64..900.0,
+        obs in proptest::collection::vec((-900.0f64..900.0, -900.0f64..900.0, 5.0f64..40.0, -20.0f64..20.0, -20.0f64..20.0), 1..8),
+    ) {
+        let a = arm();
+        let q = joints_from(&qs).expect("joints");
+        let f = a.model.frames(&q);
+        let j = a.model.jacobian(&f);
+        let p = ConstrainedParams::default();
+        let obstacles: Vec<Obstacle> = obs
+            .iter()
+            .map(|&(x, y, r, vx, vy)| Obstacle { centre: Point::new(x, y), radius: r, velocity: Point::new(vx, vy) })
+            .filter(|o| clearance(&f, std::slice::from_ref(o)) > p.stop_distance_mm)
+            .collect();
+        let dt = 0.001;
+        let pose = f.pose();
+        let dx = Pose::new(gx - pose.x, gy - pose.y, 0.0) * 0.4 * dt;
+        let mut m = Constrained::new(p);
+        let out = m.track(&step(&a, &f, &j, &q, &obstacles, dt), dx);
+        prop_assert!(out.command.iter().all(|v| v.is_finite()));
+        let qd = (out.command - q) / dt;
+        for i in 0..6 {
+            prop_assert!(out.command[i] >= a.limits.min[i] && out.command[i] <= a.limits.max[i]);
+            prop_assert!(qd[i].abs() <= a.limits.max_velocity[i] + 1e-9);
+        }
+        if !out.relaxed {
+            // Each damper, to first order: n^T J_p qd >= bound.
+            for pair in m.pairs().iter().filter(|p| p.distance_mm < ConstrainedParams::default().influence_mm) {
+                let rate: f64 = (0..6).map(|i| pair.row[i] * qd[i]).sum();
+                prop_assert!(rate >= pair.bound - 1e-6 * (1.0 + pair.bound.abs()),
+                    "pair link {} obstacle {}: {rate} < {}", pair.link, pair.obstacle, pair.bound);
+            }
+            // And really: after the step (and the obstacles' own motion over it) no
+            // pair starting outside d_s ends inside it by more than second order.
+            let moved: Vec<Obstacle> = obstacles
+                .iter()
+                .map(|o| Obstacle { centre: o.centre + o.velocity * dt, ..*o })
+                .collect();
+            let after = clearance(&a.model.frames(&out.command), &moved);
+            prop_assert!(after >= p.stop_distance_mm - 0.05, "clearance after the step {after}");
+        }
+    }
+}
+
+#[test]
+fn the_damper_pushes_a_link_away_from_an_obstacle_that_comes_at_it() {
+    let a = arm();
+    let q = q0();
+    let f = a.model.frames(&q);
+    let j = a.model.jacobian(&f);
+    let (s, e) = f.link(3);
+    let mid = (s + e) / 2.0;
+    let out_dir = {
+        let t = (e - s).normalize();
+        Point::new(-t.y, t.x)
+    };
+    let p = ConstrainedParams::default();
+    // 8 mm from the link's surface, coming straight at it at 20 mm/s.
+    let o = Obstacle {
+        centre: mid + out_dir * (15.0 + 8.0),
+        radius: 15.0,
+        velocity: -out_dir * 20.0,
+    };
+    let dt = 0.001;
+    let mut m = Constrained::new(p);
+    let out = m.hold(&step(&a, &f, &j, &q, &[o], dt), &q);
+    let qd = (out.command - q) / dt;
+    let pair = m.pairs()[0];
+    assert_eq!((pair.link, pair.obstacle), (3, 0));
+    let rate: f64 = (0..6).map(|i| pair.row[i] * qd[i]).sum();
+    // The distance may shrink at most at xi (d - d_s) / (d_i - d_s) relative to the
+    // obstacle: the link itself moves away at no less than 20 - 200 * 3 / 55 mm/s.
+    let away = rate;
+    let must =
+        20.0 - p.approach_mm_s * (8.0 - p.stop_distance_mm) / (p.influence_mm - p.stop_distance_mm);
+    assert!(
+        away >= must - 1e-6,
+        "link moves away at {away} mm/s, must {must}"
+    );
+    assert!(away > 0.0);
+    // Still (the same obstacle at rest): the arm only eases away (the comfort
+    // wish), and with the wish off it stays where it is.
+    let still = Obstacle {
+        velocity: Point::zeros(),
+        ..o
+    };
+    let out = m.hold(&step(&a, &f, &j, &q, &[still], dt), &q);
+    let before = clearance(&f, &[still]);
+    assert!(clearance(&a.model.frames(&out.command), &[still]) >= before);
+    let mut calm = Constrained::new(ConstrainedParams {
+        comfort_weight: 0.0,
+        ..p
+    });
+    let out = calm.hold(&step(&a, &f, &j, &q, &[still], dt), &q);
+    assert!((out.command - q).norm() < 1e-12);
+}
+
+#[test]
+fn an_obstacle_driving_through_the_still_arm_is_let_past_and_the_arm_comes_back() {
+    let a = arm();
+    let home = q0();
+    let f = a.model.frames(&home);
+    let (s, e) = f.link(4);
+    let mid = (s + e) / 2.0;
+    let t = (e - s).normalize();
+    let n = Point::new(-t.y, t.x);
+    let mut m = Constrained::new(ConstrainedParams::default());
+    let dt = 0.001;
+    let mut q = home;
+    let mut min_cl = f64::INFINITY;
+    // From 150 mm on one side to 150 mm on the other side of link 4, at 20 mm/s.
+    for k in 0..30_000 {
+        let time = k as f64 * dt;
+        let o = Obstacle {
+            centre: mid + n * (150.0 - 20.0 * time),
+            radius: 20.0,
+            velocity: -n * 20.0,
+        };
+        let fr = a.model.frames(&q);
+        let j = a.model.jacobian(&fr);
+        let out = m.hold(&step(&a, &fr, &j, &q, &[o], dt), &home);
+        assert!(!out.relaxed, "relaxed at {time} s");
+        q = out.command;
+        min_cl = min_cl.min(clearance(&a.model.frames(&q), &[o]));
+    }
+    assert!(min_cl > 0.0, "touched: clearance {min_cl}");
+    assert!(
+        min_cl > ConstrainedParams::default().stop_distance_mm - 0.5,
+        "{min_cl}"
+    );
+    // Long past (the obstacle is 450 mm beyond the link), the arm is home again.
+    assert!((q - home).norm() < 1e-3, "not back: {:?}", q - home);
+}

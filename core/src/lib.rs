@@ -30,6 +30,7 @@ pub mod dls;
 pub mod estimate;
 pub mod filter;
 pub mod geometry;
+pub mod motion;
 pub mod pipeline;
 pub mod planner;
 pub mod predict;

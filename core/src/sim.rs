@@ -180,6 +180,7 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
     }
     let mut guidance = Guidance::new(cfg.pipeline, cfg.true_arm, cfg.model_arm, cfg.limits);
     let mut planner = ScenePlanner::new(cfg.pipeline)?;
+    planner.set_arm(cfg.true_arm, cfg.limits);
     let mut noise = Noise::new(cfg.seed);
     let mut q = cfg.initial;
     let ticks = (cfg.duration_s / cfg.dt).round() as usize;
@@ -242,8 +243,7 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
         // The first plan as soon as the observation phase is over, then (re-planning)
         // one per new observation, as the daemon's planner thread does.
         if guidance.wants_plan(t) && (guidance.plan().is_none() || new_obs) {
-            let frames = cfg.true_arm.frames(&q);
-            if let Some(plan) = planner.plan(&frames, cfg.true_arm.reach()) {
+            if let Some(plan) = planner.plan_at(&q, &cfg.true_arm, guidance.is_blocked()) {
                 let first = guidance.plan().is_none();
                 guidance.offer_plan(plan, t);
                 if first {

@@ -148,6 +148,35 @@ impl Tracker {
         }
     }
 
+    /// One tick towards the posture `target` at `speed` rad/s (the largest joint's),
+    /// keeping clear of `obstacles` (a method that avoids while holding; else it
+    /// holds).
+    pub fn follow(
+        &mut self,
+        q: &Joints,
+        target: &Joints,
+        speed: f64,
+        obstacles: &[Obstacle],
+        dt: f64,
+    ) -> TickOutput {
+        let frames = self.model.frames(q);
+        let pose = frames.pose();
+        let j = self.jacobian(q, &frames);
+        let step = Step {
+            model: &self.model,
+            frames: &frames,
+            jacobian: &j,
+            q,
+            limits: &self.limits,
+            dls: &self.params.dls,
+            avoid: &self.params.avoid,
+            obstacles,
+            dt,
+        };
+        let method = self.avoider.follow(&step, target, speed);
+        output(q, pose, Pose::zeros(), method, dt)
+    }
+
     /// One tick that holds `home` and, with a method that avoids while holding,
     /// keeps the arm out of the obstacles' way (see [`Method::avoids_while_holding`]).
     pub fn keep_clear(

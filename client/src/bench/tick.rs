@@ -268,7 +268,11 @@ mod tests {
         let mut naive = TickScene::naive();
         let a = ours.tick(&q, &goal, &obstacles, DT);
         let b = naive.tick(&q, &goal, &obstacles, DT);
-        assert!(a.lambda > 100.0, "not damped: lambda {}", a.lambda);
+        assert!(
+            a.method.lambda > 100.0,
+            "not damped: lambda {}",
+            a.method.lambda
+        );
         assert!(max_diff(&a.command, &b) < 1e-6, "{:?} vs {b:?}", a.command);
         assert!(max_diff(&a.command, &q) > 1e-6, "no step taken");
     }

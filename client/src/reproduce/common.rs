@@ -17,6 +17,7 @@ pub fn config(name: &str) -> Result<SimConfig> {
     s.controller.avoidance = AvoidanceKind::Paper;
     s.planner.replan = false;
     s.planner.arc_approach = false;
+    s.planner.motion = false;
     Ok(s.sim_config(DT)?)
 }
 

@@ -157,6 +157,17 @@ impl Avoider {
         }
     }
 
+    /// One step towards the posture `target` at `speed` rad/s (the largest joint's),
+    /// for a method that avoids while holding; the paper's method holds still.
+    pub fn follow(&mut self, s: &Step<'_>, target: &Joints, speed: f64) -> MethodOutput {
+        match self {
+            Avoider::Paper(_) => {
+                MethodOutput::hold(s.limits.clamp_step(s.q, &Joints::zeros(), 0.0).0)
+            }
+            Avoider::Constrained(m) => m.follow(s, target, speed),
+        }
+    }
+
     /// One step that holds `home`: the paper's method holds still at `q`; the
     /// constrained method moves out of an obstacle's way and returns to `home`.
     pub fn hold(&mut self, s: &Step<'_>, home: &Joints) -> MethodOutput {

@@ -82,6 +82,9 @@ pub struct Guidance {
     path_changes: u64,
     retreat: Retreat,
     retreating: bool,
+    follow_id: u64,
+    follow_next: usize,
+    follow_done: bool,
 }
 
 impl Guidance {
@@ -116,6 +119,9 @@ impl Guidance {
             path_changes: 0,
             retreat: Retreat::new(params.retreat),
             retreating: false,
+            follow_id: 0,
+            follow_next: 0,
+            follow_done: true,
         }
     }
 
@@ -142,6 +148,11 @@ impl Guidance {
     /// Time spent blocked so far, s.
     pub fn blocked_s(&self) -> f64 {
         self.blocked_total_s
+    }
+
+    /// Whether the constraints have held the arm back for `blocked_after_s` now.
+    pub fn is_blocked(&self) -> bool {
+        self.blocked_for_s >= self.params.blocked_after_s
     }
 
     /// Times the arm backed out after being blocked.
@@ -389,6 +400,15 @@ impl Guidance {
                 None => {}
             }
         }
+        if backs_out
+            && self.params.motion.enabled
+            && let Some(out) = self.follow_path(t, q, &pose, &obj, n, dt)
+        {
+            return GuidanceOutput {
+                object_error,
+                ..out
+            };
+        }
         let (goal, via_leg) = self.goal(t, q, &pose, obj, obj_v);
         let out = self.tracker.tick(q, &goal, &self.current[..n], dt);
         self.account_blocked(&out, dt);
@@ -419,6 +439,71 @@ impl Guidance {
             evading: false,
             retreating: false,
         }
+    }
+
+    /// A tick along the plan's motion path, if it has one not yet followed to its
+    /// end: towards its next configuration, until the end-effector is within
+    /// `handover_mm` of the object (or the path ends); then the plane's tracking
+    /// takes over (and a via path's via point counts as passed).
+    fn follow_path(
+        &mut self,
+        t: f64,
+        q: &Joints,
+        pose: &Pose,
+        obj: &Pose,
+        n: usize,
+        dt: f64,
+    ) -> Option<GuidanceOutput> {
+        let m = self.plan.and_then(|p| p.motion)?;
+        let w = m.waypoints();
+        if w.is_empty() {
+            return None;
+        }
+        if m.id != self.follow_id {
+            self.follow_id = m.id;
+            self.follow_done = false;
+            let nearest = (0..w.len())
+                .min_by(|&a, &b| (w[a] - q).norm().total_cmp(&(w[b] - q).norm()))
+                .unwrap_or(0);
+            self.follow_next = (nearest + 1).min(w.len() - 1);
+        }
+        if self.follow_done {
+            return None;
+        }
+        let mp = self.params.motion;
+        let pass = |target: &Joints| (target - q).abs().max() <= mp.pass_rad;
+        while self.follow_next + 1 < w.len() && pass(&w[self.follow_next]) {
+            self.follow_next += 1;
+        }
+        let near_object = (obj.xy() - pose.xy()).norm() <= mp.handover_mm;
+        let at_end = self.follow_next + 1 == w.len() && pass(&w[self.follow_next]);
+        if near_object || at_end {
+            self.follow_done = true;
+            self.via_done = true;
+            self.tracker.reset();
+            return None;
+        }
+        let target = w[self.follow_next];
+        let out = self
+            .tracker
+            .follow(q, &target, mp.follow_rad_s, &self.current[..n], dt);
+        self.account_blocked(&out, dt);
+        let model = *self.tracker.model();
+        self.retreat
+            .after_tick(t, q, self.blocked_for_s, &model, &self.current[..n]);
+        Some(GuidanceOutput {
+            command: out.command,
+            velocity: out.velocity,
+            phase: self.phase,
+            pose: *pose,
+            object_error: Pose::zeros(),
+            via_leg: true,
+            clamped: out.clamped(),
+            blocked: self.is_blocked(),
+            relaxed: out.method.relaxed,
+            evading: false,
+            retreating: false,
+        })
     }
 
     /// Times how long the constraints have held the arm back.

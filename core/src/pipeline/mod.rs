@@ -12,6 +12,7 @@
 //! only who calls them, and on which thread, differs.
 
 mod guidance;
+mod moving;
 mod planning;
 pub mod retreat;
 
@@ -19,6 +20,7 @@ pub use guidance::{Guidance, GuidanceOutput};
 pub use planning::ScenePlanner;
 pub use retreat::RetreatParams;
 
+use crate::motion::{MotionParams, MotionPath};
 use crate::planner::PlannerParams;
 use crate::predict::PredictParams;
 use crate::tracker::TrackerParams;
@@ -113,6 +115,8 @@ pub struct PipelineParams {
     /// Swinging round the base towards a goal at another bearing (see
     /// [`ApproachParams`]).
     pub approach: ApproachParams,
+    /// Motion planning in joint space (with a method that avoids while holding).
+    pub motion: MotionParams,
 }
 
 /// Approach along an arc round the base (ours). A goal at a bearing far from the
@@ -165,6 +169,10 @@ impl Default for PipelineParams {
             approach: ApproachParams {
                 enabled: false,
                 ..ApproachParams::default()
+            },
+            motion: MotionParams {
+                enabled: false,
+                ..MotionParams::default()
             },
         }
     }
@@ -254,6 +262,8 @@ pub struct PlanOutcome {
     pub ranked: [PathChoice; MAX_RANKED],
     /// How many of `ranked` are set.
     pub ranked_len: usize,
+    /// A joint-space path to the grasp point, if motion planning found one.
+    pub motion: Option<MotionPath>,
 }
 
 impl PlanOutcome {
@@ -268,6 +278,7 @@ impl PlanOutcome {
             feasible: true,
             ranked,
             ranked_len: 1,
+            motion: None,
         }
     }
 

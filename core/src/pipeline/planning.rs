@@ -1,7 +1,8 @@
 //! Planner side of the synthetic algorithm: history, prediction, path choice.
 
+use super::moving::Moving;
 use super::{MAX_RANKED, Observation, PathChoice, PipelineParams, PlanOutcome};
-use crate::arm::Frames;
+use crate::arm::{ArmModel, Frames, JointLimits};
 use crate::planner::{self, PlanInput};
 use crate::predict::{PredictError, Predictor};
 use crate::types::*;
@@ -29,6 +30,8 @@ pub struct ScenePlanner {
     last_paths: Vec<Vec<Point>>,
     /// The last plan's candidates (kept here: about 8.5 kB, not moved per plan).
     plan: Box<planner::Plan>,
+    /// The motion plan.
+    moving: Moving,
 }
 
 impl ScenePlanner {
@@ -53,6 +56,7 @@ impl ScenePlanner {
                 .map(|_| Vec::with_capacity(hp + pp))
                 .collect(),
             plan: Box::new(planner::Plan::new()),
+            moving: Moving::new(params),
         })
     }
 
@@ -87,6 +91,7 @@ impl ScenePlanner {
             }
         }
         self.count = obs.count;
+        self.moving.observe(obj.z, obs.obstacles());
         self.t[self.head] = obs.t;
         self.object[self.head] = obj.xy();
         for (slot, o) in self.obstacles[self.head].iter_mut().zip(obs.obstacles()) {
@@ -145,6 +150,28 @@ impl ScenePlanner {
         (p_last, *self.predicted.last().unwrap_or(&p_last))
     }
 
+    /// The arm the motion plans are for (without it, [`ScenePlanner::plan_at`]
+    /// plans no motion).
+    pub fn set_arm(&mut self, arm: ArmModel, limits: JointLimits) {
+        self.moving.set_arm(arm, limits);
+    }
+
+    /// Motion plans that found no path so far.
+    pub fn motion_failures(&self) -> u64 {
+        self.moving.failures()
+    }
+
+    /// [`ScenePlanner::plan`] for an arm (see [`ScenePlanner::set_arm`]) at `q`,
+    /// with a motion plan (kept or made anew; `blocked`: the arm is stuck on the
+    /// one it has). Falls back to [`ScenePlanner::plan`] without an arm.
+    pub fn plan_at(&mut self, q: &Joints, arm: &ArmModel, blocked: bool) -> Option<PlanOutcome> {
+        let mut out = self.plan(&arm.frames(q), arm.reach())?;
+        let n = self.count;
+        let (now, later) = (self.now_pts, self.grasp_pts);
+        out.motion = self.moving.plan(q, blocked, &out, &now[..n], &later[..n]);
+        Some(out)
+    }
+
     /// Predicts every body and chooses the path for an arm at `frames` whose
     /// controller reach is `reach_mm`. `None` with too little history.
     pub fn plan(&mut self, frames: &Frames, reach_mm: f64) -> Option<PlanOutcome> {
@@ -173,6 +200,7 @@ impl ScenePlanner {
             feasible: false,
             ranked: [PathChoice::Direct; MAX_RANKED],
             ranked_len: 0,
+            motion: None,
         };
         let as_choice = |c: &planner::Candidate| match c.via {
             None => PathChoice::Direct,

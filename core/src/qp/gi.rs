@@ -99,10 +99,7 @@ impl Solver {
         }
         let limit = 4 * (n + m) + 10;
         let mut iterations = 0;
-        loop {
-            let Some(add) = self.most_violated(p) else {
-                break;
-            };
+        while let Some(add) = self.most_violated(p) {
             self.add_violated(p, add, &mut iterations, limit)?;
         }
         let warm = self.active[..self.q]
@@ -128,7 +125,7 @@ impl Solver {
             for k in 0..=i {
                 let s = p.g[i][k] - dot(&l[i][..k], &l[k][..k]);
                 if i == k {
-                    if !(s > 0.0) {
+                    if s.is_nan() || s <= 0.0 {
                         return Err(QpError::NotPositiveDefinite { pivot: i, value: s });
                     }
                     l[i][i] = s.sqrt();

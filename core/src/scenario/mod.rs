@@ -361,6 +361,9 @@ pub struct PlannerSection {
     /// Swing round the base towards a goal at another bearing, instead of straight
     /// at it.
     pub arc_approach: bool,
+    /// Plan the way to the grasp point in joint space, round the obstacles' swept
+    /// paths (the constrained method only).
+    pub motion: bool,
 }
 
 impl Default for PlannerSection {
@@ -377,6 +380,7 @@ impl Default for PlannerSection {
             via_offset_mm: p.via_offset_mm,
             replan: true,
             arc_approach: true,
+            motion: true,
         }
     }
 }
@@ -689,6 +693,7 @@ impl Scenario {
         p.via_offset_mm = self.planner.via_offset_mm;
         p.replan.enabled = self.planner.replan;
         p.approach.enabled = self.planner.arc_approach;
+        p.motion.enabled = self.planner.motion;
         p.grasp.position_mm = self.grasp.position_mm;
         p.grasp.attitude_rad = self.grasp.attitude_rad;
         Ok(p)

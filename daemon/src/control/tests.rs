@@ -365,15 +365,14 @@ fn commands_respect_tighter_plant_limits() {
 #[test]
 fn a_plan_is_taken_only_when_the_observation_phase_is_over() {
     let mut r = Rig::new(&scenario(true, 0.3));
-    let plan = PlanOutcome {
-        t: 0.0,
-        choice: PathChoice::Via {
+    let plan = PlanOutcome::only(
+        0.0,
+        PathChoice::Via {
             path: 2,
             obstacle: 1,
         },
-        grasp_point: Point::new(300.0, 300.0),
-        feasible: true,
-    };
+        Point::new(300.0, 300.0),
+    );
     r.tick(true, true, Some(plan));
     r.run(200);
     assert_eq!(r.logic.phase(), Phase::Observing);

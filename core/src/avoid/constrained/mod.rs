@@ -220,6 +220,8 @@ enum Objective {
     Task(Pose),
     /// Return to a joint posture.
     Home(Joints),
+    /// Move towards a joint posture at a joint speed (rad/s, the largest joint's).
+    Follow(Joints, f64),
 }
 
 impl Constrained {
@@ -254,6 +256,12 @@ impl Constrained {
         self.solve(s, Objective::Home(*home))
     }
 
+    /// One step towards the posture `target` at `speed` rad/s (the largest joint's),
+    /// clear of the obstacles.
+    pub fn follow(&mut self, s: &Step<'_>, target: &Joints, speed: f64) -> MethodOutput {
+        self.solve(s, Objective::Follow(*target, speed))
+    }
+
     fn solve(&mut self, s: &Step<'_>, objective: Objective) -> MethodOutput {
         let n = s.limits.n.min(MAX_JOINTS);
         let dt = s.dt;
@@ -262,14 +270,20 @@ impl Constrained {
         }
         let p = self.params;
         self.pairs.find(s, &p);
-        let (lambda, task) = match objective {
+        let (lambda, task, wanted) = match objective {
             Objective::Task(dx) => {
                 let (lambda, v) = self.task_cost(s, n, &dx);
-                (lambda, Some(v))
+                (lambda, Some(v), None)
             }
             Objective::Home(home) => {
-                self.home_cost(s, n, &home);
-                (0.0, None)
+                let r = self.home_reference(s, n, &home);
+                self.joint_cost(s, n, &r);
+                (0.0, None, None)
+            }
+            Objective::Follow(target, speed) => {
+                let r = follow_reference(s, n, &target, speed);
+                self.joint_cost(s, n, &r);
+                (0.0, None, Some(r))
             }
         };
         self.push_constraints(s, n, false);
@@ -300,13 +314,18 @@ impl Constrained {
         let active_pairs = solver.active().iter().filter(|&&c| self.is_pair(c)).count();
         let (command, clamped_limits) = s.limits.clamp_step(s.q, &dq, dt);
         let clamped = clamped_limits || solver.active().iter().any(|&c| !self.is_pair(c));
-        let blocked_now = match task {
-            Some(v) if active_pairs > 0 => {
-                self.progress(s, n, &dq, &v) < p.blocked_progress
-                    && v.xy().norm() >= p.blocked_min_speed_mm_s
-            }
-            _ => false,
-        };
+        let blocked_now = active_pairs > 0
+            && match (task, wanted) {
+                (Some(v), _) => {
+                    self.progress(s, n, &dq, &v) < p.blocked_progress
+                        && v.xy().norm() >= p.blocked_min_speed_mm_s
+                }
+                (None, Some(r)) => {
+                    let r2 = r.norm_squared();
+                    r2 > 1e-12 && (dq / dt).dot(&r) / r2 < p.blocked_progress
+                }
+                _ => false,
+            };
         MethodOutput {
             command,
             clamped,
@@ -362,16 +381,24 @@ impl Constrained {
         (lambda, v)
     }
 
-    /// `G = I`, `a = -qd_ref`, `qd_ref = k (home - q)` within the speed limits,
-    /// plus the wishes (scaled to this cost's unit weight per joint).
-    fn home_cost(&mut self, s: &Step<'_>, n: usize, home: &Joints) {
+    /// `k (home - q)` within the speed limits.
+    fn home_reference(&self, s: &Step<'_>, n: usize, home: &Joints) -> Joints {
+        let mut r = Joints::zeros();
+        for i in 0..n {
+            let vmax = s.limits.max_velocity[i];
+            r[i] = (self.params.return_gain * (home[i] - s.q[i])).clamp(-vmax, vmax);
+        }
+        r
+    }
+
+    /// `G = I`, `a = -r`: the joint velocity `r` (rad/s), plus the wishes (scaled to
+    /// this cost's unit weight per joint).
+    fn joint_cost(&mut self, s: &Step<'_>, n: usize, r: &Joints) {
         let pr = &mut self.problem;
         let _ = pr.reset(n);
         for i in 0..n {
-            let vmax = s.limits.max_velocity[i];
-            let r = (self.params.return_gain * (home[i] - s.q[i])).clamp(-vmax, vmax);
             pr.add_g(i, i, 1.0);
-            pr.add_a(i, -r);
+            pr.add_a(i, -r[i]);
         }
         // A joint's weight here is 1 per (rad/s)^2; the task's lever arms are a few
         // hundred mm, so a pair's wish in mm/s is weighed per (100 mm)^2.
@@ -475,6 +502,24 @@ impl Constrained {
         self.push_constraints(s, n, true);
         self.relaxed_solver.solve(&self.problem).map(|_| ())
     }
+}
+
+/// The joint velocity towards `target` at `speed` rad/s for the joint that moves
+/// most (slower for the last bit: at most what reaches it in 0.2 s), within the
+/// speed limits.
+fn follow_reference(s: &Step<'_>, n: usize, target: &Joints, speed: f64) -> Joints {
+    let d = target - s.q;
+    let far = d.abs().max();
+    let mut r = Joints::zeros();
+    if far <= 0.0 {
+        return r;
+    }
+    let scale = (speed / far).min(1.0 / 0.2);
+    for i in 0..n {
+        let vmax = s.limits.max_velocity[i];
+        r[i] = (d[i] * scale).clamp(-vmax, vmax);
+    }
+    r
 }
 
 /// Holding `q` within the limits.

@@ -99,7 +99,7 @@ impl Pairs {
                 }
                 let centre_dist = (point - o.centre).norm();
                 let d = centre_dist - o.radius;
-                if !(d < p.influence_mm.max(p.comfort_mm)) {
+                if d.is_nan() || d >= p.influence_mm.max(p.comfort_mm) {
                     continue;
                 }
                 self.insert(

@@ -1,0 +1,284 @@
+//! Motion planning in joint space (ours; the paper plans in the plane only): a
+//! collision-free path of joint configurations from the arm's posture to one that
+//! puts the end-effector at the goal, around the obstacles swept over their
+//! predicted motion.
+//!
+//! The per-tick controller is local: it follows the task where the constraints
+//! allow and slides along them where they do not, so an arm hooked round an
+//! obstacle, or a goal on the far side of one, leaves it blocked. The planner side
+//! (on its thread, at its rate) finds the way round instead:
+//!
+//! 1. **Shapes.** Each obstacle becomes a capsule from its position now to its
+//!    predicted position at the grasp (`ScenePlanner`'s prediction), radius plus
+//!    [`MotionParams::margin_mm`] checked against every link ([`shapes`]).
+//! 2. **Goals.** For each goal pose (a via point, then the grasp point) inverse
+//!    kinematics from several seeds ([`ik`]); the free solution nearest the
+//!    previous configuration is kept.
+//! 3. **Path.** RRT-Connect between consecutive configurations, then random
+//!    shortcuts ([`rrt`]); at most [`MAX_WAYPOINTS`] configurations.
+//!
+//! The guidance follows the path in joint space under the same avoidance
+//! constraints as every tick, and hands over to tracking the object in the plane
+//! near the goal. Seeded: the same inputs give the same path.
+
+pub mod ik;
+mod rrt;
+pub mod shapes;
+
+use crate::arm::{ArmModel, JointLimits};
+use crate::types::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+pub use rrt::MAX_NODES;
+pub use shapes::{Capsule, Shapes};
+
+/// Most configurations of a path.
+pub const MAX_WAYPOINTS: usize = 24;
+/// Most goals of one query (a via point and the grasp point).
+pub const MAX_GOALS: usize = 2;
+
+/// Parameters of the motion planner.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionParams {
+    /// Plan in joint space at all (off: the controller goes straight at its goal).
+    pub enabled: bool,
+    /// The path keeps every link this far from every swept obstacle, mm. Typical: 15.
+    pub margin_mm: f64,
+    /// Joint-limit margin of the path's configurations, rad. Typical: 0.1.
+    pub joint_margin_rad: f64,
+    /// Collision checks along a segment every this much of the largest joint
+    /// change, rad. Typical: 0.04.
+    pub check_rad: f64,
+    /// Longest extension of the trees (largest joint change), rad. Typical: 0.2.
+    pub extend_rad: f64,
+    /// Iterations of RRT-Connect per segment. Typical: 1000.
+    pub max_iterations: usize,
+    /// Probability of extending towards the other tree's root. Typical: 0.1.
+    pub goal_bias: f64,
+    /// Inverse-kinematics seeds per goal (the previous configuration first, then
+    /// random ones). Typical: 8.
+    pub goal_seeds: usize,
+    /// Inverse-kinematics iterations per seed. Typical: 60.
+    pub ik_iterations: usize,
+    /// Shortcut attempts on a path. Typical: 60.
+    pub shortcut_tries: usize,
+    /// The guidance tracks the object in the plane once the end-effector is this
+    /// close to the path's goal, mm. Typical: 60.
+    pub handover_mm: f64,
+    /// The guidance moves along the path at this joint speed (the largest joint's),
+    /// rad/s. Typical: 1.
+    pub follow_rad_s: f64,
+    /// A configuration of the path counts as passed within this (largest joint), rad.
+    /// Typical: 0.15.
+    pub pass_rad: f64,
+    /// Plan anew when the goal has moved this far from the path's, mm. Typical: 60.
+    pub replan_goal_mm: f64,
+    /// Plan anew (or check the path is still clear) at most this often, s: the
+    /// planner side runs at the observation rate and a plan takes milliseconds.
+    /// Typical: 0.5.
+    pub replan_every_s: f64,
+}
+
+impl Default for MotionParams {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            margin_mm: 15.0,
+            joint_margin_rad: 0.1,
+            check_rad: 0.04,
+            extend_rad: 0.2,
+            max_iterations: 1000,
+            goal_bias: 0.1,
+            goal_seeds: 8,
+            ik_iterations: 60,
+            shortcut_tries: 60,
+            handover_mm: 60.0,
+            follow_rad_s: 1.0,
+            pass_rad: 0.15,
+            replan_goal_mm: 60.0,
+            replan_every_s: 0.5,
+        }
+    }
+}
+
+/// A path in joint space and the end-effector goal it leads to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionPath {
+    waypoints: [Joints; MAX_WAYPOINTS],
+    len: usize,
+    /// The end-effector goal at its end, mm, mm, rad.
+    pub goal: Pose,
+    /// Counts the paths planned (the guidance starts a new one from its beginning).
+    pub id: u64,
+}
+
+impl MotionPath {
+    /// The configurations, start first.
+    pub fn waypoints(&self) -> &[Joints] {
+        &self.waypoints[..self.len]
+    }
+}
+
+/// Why no path was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum MotionError {
+    /// The arm's posture is not clear of the swept obstacles.
+    #[error("the start is not clear of the swept obstacles")]
+    StartBlocked,
+    /// No clear inverse-kinematics solution for goal `index`.
+    #[error("no clear configuration reaches goal {index}")]
+    NoGoalConfiguration {
+        /// Which goal.
+        index: usize,
+    },
+    /// RRT-Connect found no path to goal `index` within its iterations.
+    #[error("no path to goal {index} within the iterations")]
+    NoPath {
+        /// Which goal.
+        index: usize,
+    },
+}
+
+/// The planner's state (trees allocated once).
+#[derive(Debug, Clone)]
+pub struct MotionPlanner {
+    params: MotionParams,
+    rrt: rrt::Rrt,
+    planned: u64,
+}
+
+impl MotionPlanner {
+    /// A planner with `params`.
+    pub fn new(params: MotionParams) -> Self {
+        Self {
+            params,
+            rrt: rrt::Rrt::default(),
+            planned: 0,
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &MotionParams {
+        &self.params
+    }
+
+    /// A path for `arm` within `limits` from `start` through the end-effector
+    /// `goals` in order, clear of `shapes`; `seed` makes it repeatable.
+    pub fn plan(
+        &mut self,
+        arm: &ArmModel,
+        limits: &JointLimits,
+        start: &Joints,
+        goals: &[Pose],
+        shapes: &Shapes,
+        seed: u64,
+    ) -> Result<MotionPath, MotionError> {
+        let q = rrt::Query {
+            arm,
+            limits,
+            shapes,
+            params: &self.params,
+        };
+        if !q.free(start) {
+            return Err(MotionError::StartBlocked);
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut out = MotionPath {
+            waypoints: [Joints::zeros(); MAX_WAYPOINTS],
+            len: 1,
+            goal: goals.last().copied().unwrap_or_else(|| arm.pose(start)),
+            id: 0,
+        };
+        out.waypoints[0] = *start;
+        let mut from = *start;
+        for (index, goal) in goals.iter().take(MAX_GOALS).enumerate() {
+            let to = self
+                .goal_configuration(&q, goal, &from, &mut rng)
+                .ok_or(MotionError::NoGoalConfiguration { index })?;
+            if !self.rrt.plan(&q, &from, &to, rng.random()) {
+                return Err(MotionError::NoPath { index });
+            }
+            let path = self.rrt.path();
+            // `path[0]` is `from`, already in `out`; keep the end if room is short.
+            let room = MAX_WAYPOINTS - out.len;
+            let rest = &path[1..];
+            if rest.len() <= room {
+                out.waypoints[out.len..out.len + rest.len()].copy_from_slice(rest);
+                out.len += rest.len();
+            } else {
+                // Too long to keep whole: evenly spaced configurations, the end
+                // included (the follower's constraints keep each leg safe).
+                for k in 0..room {
+                    let i = ((k + 1) * rest.len()).div_ceil(room) - 1;
+                    out.waypoints[out.len + k] = rest[i.min(rest.len() - 1)];
+                }
+                out.len += room;
+            }
+            from = to;
+        }
+        self.planned += 1;
+        out.id = self.planned;
+        Ok(out)
+    }
+
+    /// A clear configuration at `goal`: inverse kinematics from `near`, then from
+    /// random seeds; the clear solution nearest `near`.
+    fn goal_configuration(
+        &self,
+        q: &rrt::Query<'_>,
+        goal: &Pose,
+        near: &Joints,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<Joints> {
+        let p = &self.params;
+        let mut best: Option<(f64, Joints)> = None;
+        for k in 0..p.goal_seeds.max(1) {
+            let seed = if k == 0 { *near } else { q.random(rng) };
+            let Some(sol) = ik::solve(
+                q.arm,
+                q.limits,
+                goal,
+                &seed,
+                p.joint_margin_rad,
+                p.ik_iterations,
+            ) else {
+                continue;
+            };
+            if !q.free(&sol) {
+                continue;
+            }
+            let d = (sol - near).norm();
+            if best.is_none_or(|(bd, _)| d < bd) {
+                best = Some((d, sol));
+            }
+        }
+        best.map(|(_, s)| s)
+    }
+
+    /// Whether `path`, from its configuration nearest `q` on, is still clear of
+    /// `shapes`.
+    pub fn still_clear(
+        &self,
+        arm: &ArmModel,
+        limits: &JointLimits,
+        path: &MotionPath,
+        q: &Joints,
+        shapes: &Shapes,
+    ) -> bool {
+        let query = rrt::Query {
+            arm,
+            limits,
+            shapes,
+            params: &self.params,
+        };
+        let w = path.waypoints();
+        let from = (0..w.len())
+            .min_by(|&a, &b| (w[a] - q).norm().total_cmp(&(w[b] - q).norm()))
+            .unwrap_or(0);
+        w[from..].windows(2).all(|e| query.edge_free(&e[0], &e[1]))
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -6,7 +6,8 @@
 //! |---|---|
 //! | [`reproduction`] | `pursuit reproduce` (the paper, offline) and `pursuit predict` |
 //! | [`operations`] | `pursuit run`, `status`, `stop`, `check-plant`: the real-time system |
-//! | [`measurement`] | `pursuit bench`: tick, wake-up, IPC, planner, rate and memory figures |
+//! | [`measurement`] | `pursuit bench`: tick, wake-up, IPC, planner, rate, memory and suite figures |
+//! | [`score`] | `pursuit simulate` (one scene offline) and `pursuit suite` (a scoreboard over seeded random scenes) |
 //! | [`link`] | the client's end of the shared-memory contract (status, ground truth, joint state, control requests) |
 //! | [`children`] | starting and stopping `pursuitd` and `sim-plant` (`run`, `bench`) |
 //! | [`plot`] | the SVG figure builder every product draws with |
@@ -19,3 +20,4 @@ pub mod operations;
 pub mod plot;
 pub mod reproduction;
 pub mod scenarios;
+pub mod score;

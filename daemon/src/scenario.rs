@@ -8,9 +8,9 @@ use pursuit_core::pipeline::{
     Guidance, Observation as CoreObservation, PipelineParams, ScenePlanner,
 };
 use pursuit_core::predict::PredictError;
-use pursuit_core::scenario::{Scenario, ScenarioError, builtin};
+use pursuit_core::scenario::{Override, Scenario, ScenarioError, builtin};
 use pursuit_core::{MAX_OBSTACLES, Obstacle, Point, Pose};
-use pursuit_rt::source::{Override, SourceError, load_named};
+use pursuit_rt::source::{SourceError, load_named};
 
 /// Why a scenario could not be used.
 #[derive(Debug, thiserror::Error)]
@@ -39,8 +39,8 @@ pub enum ScenarioLoadError {
 
 /// Loads a built-in scenario by name, or a scenario file by path, with `overrides`.
 pub fn load_scenario(name: &str, overrides: &[Override]) -> Result<Scenario, ScenarioLoadError> {
-    let parse = Scenario::from_toml;
-    let s = load_named("scenario", name, builtin::BUILTIN, overrides, parse)?;
+    let parse = |t: &str| Scenario::from_toml_with(t, overrides);
+    let s = load_named("scenario", name, builtin::BUILTIN, parse)?;
     Ok(s)
 }
 

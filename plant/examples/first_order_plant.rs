@@ -87,7 +87,6 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         "scenario",
         &args.scenario,
         builtin::BUILTIN,
-        &[],
         Scenario::from_toml,
     )?;
     let (a, n) = (&s.arm, s.arm.initial_rad.len());

@@ -1,16 +1,16 @@
 //! `--scenario NAME|FILE`: a built-in scenario by name, or a scenario file, by the
 //! loader every process shares ([`pursuit_rt::source::load_named`]).
 
-use pursuit_core::scenario::{Scenario, ScenarioError, builtin};
-use pursuit_rt::source::{Override, SourceError, load_named};
+use pursuit_core::scenario::{Override, Scenario, ScenarioError, builtin};
+use pursuit_rt::source::{SourceError, load_named};
 
 /// Why the scenario could not be loaded.
 pub type LoadError = SourceError<ScenarioError>;
 
 /// Loads `name` (a built-in name first, else a file) with `overrides`.
 pub fn load(name: &str, overrides: &[Override]) -> Result<Scenario, LoadError> {
-    let parse = Scenario::from_toml;
-    load_named("scenario", name, builtin::BUILTIN, overrides, parse)
+    let parse = |t: &str| Scenario::from_toml_with(t, overrides);
+    load_named("scenario", name, builtin::BUILTIN, parse)
 }
 
 #[cfg(test)]

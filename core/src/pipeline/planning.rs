@@ -1,7 +1,8 @@
 //! Planner side of the synthetic algorithm: history, prediction, path choice.
 
-use super::{Observation, PathChoice, PipelineParams, PlanOutcome};
-use crate::arm::Frames;
+use super::moving::Moving;
+use super::{MAX_RANKED, Observation, PathChoice, PipelineParams, PlanOutcome};
+use crate::arm::{ArmModel, Frames, JointLimits};
 use crate::planner::{self, PlanInput};
 use crate::predict::{PredictError, Predictor};
 use crate::types::*;
@@ -27,6 +28,10 @@ pub struct ScenePlanner {
     grasp_pts: [Point; MAX_OBSTACLES],
     /// Predicted paths of the last plan: object first, then each obstacle.
     last_paths: Vec<Vec<Point>>,
+    /// The last plan's candidates (kept here: about 8.5 kB, not moved per plan).
+    plan: Box<planner::Plan>,
+    /// The motion plan.
+    moving: Moving,
 }
 
 impl ScenePlanner {
@@ -50,6 +55,8 @@ impl ScenePlanner {
             last_paths: (0..=MAX_OBSTACLES)
                 .map(|_| Vec::with_capacity(hp + pp))
                 .collect(),
+            plan: Box::new(planner::Plan::new()),
+            moving: Moving::new(params),
         })
     }
 
@@ -84,6 +91,7 @@ impl ScenePlanner {
             }
         }
         self.count = obs.count;
+        self.moving.observe(obj.z, obs.obstacles());
         self.t[self.head] = obs.t;
         self.object[self.head] = obj.xy();
         for (slot, o) in self.obstacles[self.head].iter_mut().zip(obs.obstacles()) {
@@ -142,6 +150,28 @@ impl ScenePlanner {
         (p_last, *self.predicted.last().unwrap_or(&p_last))
     }
 
+    /// The arm the motion plans are for (without it, [`ScenePlanner::plan_at`]
+    /// plans no motion).
+    pub fn set_arm(&mut self, arm: ArmModel, limits: JointLimits) {
+        self.moving.set_arm(arm, limits);
+    }
+
+    /// Motion plans that found no path so far.
+    pub fn motion_failures(&self) -> u64 {
+        self.moving.failures()
+    }
+
+    /// [`ScenePlanner::plan`] for an arm (see [`ScenePlanner::set_arm`]) at `q`,
+    /// with a motion plan (kept or made anew; `blocked`: the arm is stuck on the
+    /// one it has). Falls back to [`ScenePlanner::plan`] without an arm.
+    pub fn plan_at(&mut self, q: &Joints, arm: &ArmModel, blocked: bool) -> Option<PlanOutcome> {
+        let mut out = self.plan(&arm.frames(q), arm.reach())?;
+        let n = self.count;
+        let (now, later) = (self.now_pts, self.grasp_pts);
+        out.motion = self.moving.plan(q, blocked, &out, &now[..n], &later[..n]);
+        Some(out)
+    }
+
     /// Predicts every body and chooses the path for an arm at `frames` whose
     /// controller reach is `reach_mm`. `None` with too little history.
     pub fn plan(&mut self, frames: &Frames, reach_mm: f64) -> Option<PlanOutcome> {
@@ -163,28 +193,59 @@ impl ScenePlanner {
             obstacles_now: &self.now_pts[..self.count],
             obstacles_at_grasp: &self.grasp_pts[..self.count],
         };
-        let (choice, feasible) = match planner::plan(&input, &self.params.planner) {
-            Ok(plan) => match plan.chosen() {
-                Some(c) => (
-                    match c.via {
-                        None => PathChoice::Direct,
-                        Some(obstacle) => PathChoice::Via {
-                            path: c.path.0,
-                            obstacle,
-                        },
-                    },
-                    true,
-                ),
-                None => (PathChoice::Direct, false),
-            },
-            Err(_) => (PathChoice::Direct, false),
-        };
-        Some(PlanOutcome {
+        let mut out = PlanOutcome {
             t: t_last,
-            choice,
+            choice: PathChoice::Direct,
             grasp_point,
-            feasible,
-        })
+            feasible: false,
+            ranked: [PathChoice::Direct; MAX_RANKED],
+            ranked_len: 0,
+            motion: None,
+        };
+        let as_choice = |c: &planner::Candidate| match c.via {
+            None => PathChoice::Direct,
+            Some(obstacle) => PathChoice::Via {
+                path: c.path.0,
+                obstacle,
+            },
+        };
+        if let Ok(plan) =
+            planner::plan_into(&input, &self.params.planner, &mut self.plan).map(|_| &self.plan)
+            && let Some(c) = plan.chosen()
+        {
+            out.choice = as_choice(c);
+            out.feasible = true;
+            out.ranked[0] = out.choice;
+            out.ranked_len = 1;
+            // The other feasible paths, shortest first.
+            const CAP: usize = MAX_RANKED - 1;
+            let mut rest = [(f64::INFINITY, PathChoice::Direct); CAP];
+            let mut k = 0;
+            for cand in plan.candidates() {
+                if !cand.feasible || cand.path == c.path {
+                    continue;
+                }
+                if k == CAP && cand.length_mm >= rest[CAP - 1].0 {
+                    continue;
+                }
+                let mut i = if k < CAP {
+                    k += 1;
+                    k - 1
+                } else {
+                    CAP - 1
+                };
+                while i > 0 && rest[i - 1].0 > cand.length_mm {
+                    rest[i] = rest[i - 1];
+                    i -= 1;
+                }
+                rest[i] = (cand.length_mm, as_choice(cand));
+            }
+            for (slot, (_, r)) in out.ranked[1..].iter_mut().zip(&rest[..k]) {
+                *slot = *r;
+            }
+            out.ranked_len = 1 + k;
+        }
+        Some(out)
     }
 
     /// The predicted paths of the last [`ScenePlanner::plan`]: index 0 the object,

@@ -2,7 +2,7 @@
 //! the `multi` mode meets issue 14's on the paper's curves and our test family.
 //! Run in release: `cargo test --release -p pursuit-system-tests --test reproduce_prediction`.
 
-use pursuit_client::reproduce::prediction::{FamilyRow, family_rows};
+use pursuit_client::reproduction::prediction::{FamilyRow, family_rows};
 use pursuit_core::predict::PredictMode;
 use serde_json::Value;
 
@@ -31,7 +31,7 @@ const TABLE3_CURVES: [&str; 4] = ["line", "circle", "circle_ccw", "combined"];
 
 #[test]
 fn prediction_reproduces_table_3_and_our_modes_beat_it() {
-    let section = pursuit_client::reproduce::prediction::run(None).expect("runs");
+    let section = pursuit_client::reproduction::prediction::run(None).expect("runs");
     assert_eq!(section.name, "prediction");
     assert!(section.figures.is_empty());
     let all = section.rows.as_array().expect("rows are an array");
@@ -184,7 +184,7 @@ fn multi_mode_meets_the_family_targets_except_the_listed_misses() {
 
 #[test]
 fn closest_sigma_is_on_the_grid() {
-    use pursuit_client::reproduce::prediction::{SIGMA_GRID_MM, closest_sigma};
+    use pursuit_client::reproduction::prediction::{SIGMA_GRID_MM, closest_sigma};
     let c = closest_sigma().expect("runs");
     assert!(SIGMA_GRID_MM.contains(&c.sigma_mm));
     assert!(c.rms_gap.is_finite() && c.rms_gap < 0.01, "{c:?}");
@@ -194,7 +194,7 @@ fn closest_sigma_is_on_the_grid() {
 fn figures_are_written_for_every_curve_and_every_family_path() {
     let dir = std::env::temp_dir().join(format!("pursuit-prediction-figs-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let section = pursuit_client::reproduce::prediction::run(Some(&dir)).expect("runs");
+    let section = pursuit_client::reproduction::prediction::run(Some(&dir)).expect("runs");
     let names: Vec<String> = section
         .figures
         .iter()

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use pursuit_client::reproduce::synthetic;
+use pursuit_client::reproduction::synthetic;
 use pursuit_client::score::{scene, suite};
 use serde_json::Value;
 
@@ -53,7 +53,8 @@ fn simulate_fig12_is_reproduce_synthetic_and_the_same_bytes_twice() {
         .iter()
         .find(|r| r.prediction)
         .expect("the prediction row");
-    let run = scene::run(&pursuit_client::scenarios::load("fig12").expect("fig12")).expect("runs");
+    let run =
+        scene::run(&pursuit_client::scenarios::load("fig12", &[]).expect("fig12")).expect("runs");
     assert_eq!(run.result.t_grasp_s, with.result.t_grasp_s);
     assert_eq!(run.result.path_number(), with.result.path_number());
     assert_eq!(run.result.samples, with.result.samples);

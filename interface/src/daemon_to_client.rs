@@ -8,7 +8,7 @@ use crate::validate::{self, ValidationParams, check_header};
 use crate::wire::Reader;
 use crate::{MAX_OBSERVED_OBSTACLES, Message, Topic};
 
-/// The daemon's phase (DESIGN.md), as `DaemonStatus::phase`.
+/// The daemon's phase (docs/architecture.md, "Phases"), as `DaemonStatus::phase`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[repr(u32)]
 pub enum Phase {
@@ -37,7 +37,7 @@ impl Phase {
         }
     }
 
-    /// Lower-case name, as in DESIGN.md.
+    /// Lower-case name, as in docs/architecture.md.
     pub const fn name(self) -> &'static str {
         match self {
             Self::Waiting => "waiting",
@@ -185,14 +185,10 @@ pub struct DaemonStatus {
     pub last_error: [u8; STATUS_TEXT_BYTES],
 }
 
-/// Size of [`DaemonStatus`] in bytes.
-pub const DAEMON_STATUS_SIZE: usize = 680;
 const _: () = assert!(size_of::<LatencySummary>() == 40);
-const _: () = assert!(size_of::<DaemonStatus>() == DAEMON_STATUS_SIZE);
-const _: () = assert!(align_of::<DaemonStatus>() == 8);
-const _: () = assert!(
-    DAEMON_STATUS_SIZE
-        == 24 + 6 * 4 + 7 * 8 + REJECT_COUNTER_SLOTS * 8 + LATENCY_SLOTS * 40 + STATUS_TEXT_BYTES
+pin_layout!(
+    /// Size of [`DaemonStatus`] in bytes.
+    DAEMON_STATUS_SIZE: DaemonStatus = 680, fields 24 + 6 * 4 + 7 * 8 + REJECT_COUNTER_SLOTS * 8 + LATENCY_SLOTS * 40 + STATUS_TEXT_BYTES
 );
 
 impl Default for DaemonStatus {
@@ -271,7 +267,7 @@ impl DaemonStatus {
                 source_id: src,
             });
         }
-        let rate = validate::within("rate_hz", 0, self.rate_hz, 0.0, 1.0e6, src)?;
+        let rate = validate::within("rate_hz", 0, self.rate_hz, 0.0..=1.0e6, src)?;
         if rate == 0.0 {
             return Err(Rejection::OutOfRange {
                 field: "rate_hz",
@@ -415,15 +411,7 @@ mod tests {
 
     #[test]
     fn each_bad_field_is_refused_with_its_reason() {
-        let cases: [crate::validate::Spoil<DaemonStatus>; 8] = [
-            (
-                |m| m.header.protocol_version = 0,
-                RejectReason::ProtocolVersion,
-            ),
-            (
-                |m| m.header.stamp_ns = NOW + 1_000_000_000,
-                RejectReason::StampInFuture,
-            ),
+        let cases: &[crate::validate::Spoil<DaemonStatus>] = &[
             (|m| m.phase = 5, RejectReason::UnknownValue),
             (|m| m.path = MAX_PATH_INDEX + 1, RejectReason::UnknownValue),
             (|m| m.flags = 1 << 20, RejectReason::UnknownFlags),
@@ -431,11 +419,6 @@ mod tests {
             (|m| m.rate_hz = 0.0, RejectReason::OutOfRange),
             (|m| m.last_error[0] = 0xFF, RejectReason::InvalidText),
         ];
-        assert_eq!(reason(&good()), None);
-        for (i, (spoil, want)) in cases.iter().enumerate() {
-            let mut m = good();
-            spoil(&mut m);
-            assert_eq!(reason(&m), Some(*want), "case {i}");
-        }
+        crate::validate::assert_refusals(good, |m| &mut m.header, reason, NOW, cases);
     }
 }

@@ -2,8 +2,11 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
-use crate::PROTOCOL_VERSION;
 use crate::wire::Reader;
+
+/// Wire protocol version; every header carries it and receivers refuse any other.
+/// Any change of a message layout, meaning or type name increments it.
+pub const PROTOCOL_VERSION: u32 = 1;
 
 /// The first 24 bytes of every message.
 ///
@@ -32,11 +35,10 @@ pub struct Header {
     pub stamp_ns: u64,
 }
 
-/// Size of [`Header`] in bytes.
-pub const HEADER_SIZE: usize = 24;
-const _: () = assert!(size_of::<Header>() == HEADER_SIZE);
-const _: () = assert!(align_of::<Header>() == 8);
-const _: () = assert!(HEADER_SIZE == 4 + 4 + 8 + 8);
+pin_layout!(
+    /// Size of [`Header`] in bytes.
+    HEADER_SIZE: Header = 24, fields 4 + 4 + 8 + 8
+);
 
 impl Header {
     /// A header of the current protocol version.

@@ -15,6 +15,9 @@
 //! | [`daemon_to_client`] | daemon → client | [`DaemonStatus`] (680 B) | `{prefix}/status` |
 //! | [`client_to_daemon`] | client → daemon | [`ControlRequest`] (32 B) | `{prefix}/control` |
 //!
+//! Beside the messages, [`summary`] is the daemon's run summary file (`summary.json`,
+//! serde), read by clients.
+//!
 //! Every message starts with a [`Header`]. Messages hold only integers, floats and
 //! fixed arrays of them (no `bool`, no Rust enum), so every bit pattern a peer writes
 //! is a valid value and validation can refuse it safely.
@@ -24,16 +27,32 @@
 //!
 //! Units: mm, rad, s; time stamps are `CLOCK_MONOTONIC` nanoseconds.
 
+/// Pins a shared-memory type's layout at compile time: `$name` is its documented
+/// size in bytes, the type is 8-byte aligned, and `fields` spells the size out field
+/// by field (so there is no padding).
+macro_rules! pin_layout {
+    ($(#[$doc:meta])* $name:ident: $t:ty = $size:expr, fields $sum:expr) => {
+        $(#[$doc])*
+        pub const $name: usize = $size;
+        const _: () = assert!(size_of::<$t>() == $name);
+        const _: () = assert!(align_of::<$t>() == 8);
+        const _: () = assert!($name == $sum);
+    };
+}
+
+pub mod cleanup;
 pub mod client_to_daemon;
 pub mod daemon_to_client;
 pub mod daemon_to_plant;
 pub mod header;
+pub mod message;
 pub mod names;
 pub mod plant_to_daemon;
 pub mod reject;
 pub mod scene_to_client;
 pub mod scene_to_daemon;
 pub mod sequence;
+pub mod summary;
 pub mod transport;
 pub mod validate;
 mod wire;
@@ -41,39 +60,17 @@ mod wire;
 pub use client_to_daemon::{ControlCommand, ControlRequest};
 pub use daemon_to_client::{DaemonStatus, LatencyMetric, LatencySummary, Phase};
 pub use daemon_to_plant::{JointCommand, ValidJointCommand};
-pub use header::Header;
+pub use header::{Header, PROTOCOL_VERSION};
+pub use message::{MAX_JOINTS, MAX_OBSERVED_OBSTACLES, Message, bits};
 pub use names::{DEFAULT_PREFIX, PrefixError, ServiceNames, Topic};
 pub use plant_to_daemon::{CommandEcho, JointLimit, JointState, ValidJointState};
 pub use reject::{RejectReason, Rejection};
 pub use scene_to_client::{Evaluation, GroundTruth, TrueObstacle};
 pub use scene_to_daemon::{Observation, ObservedObstacle, ValidObservation, ValidObstacle};
 pub use sequence::{SequenceStep, SequenceTracker};
+pub use summary::{DaemonSummary, SUMMARY_FILE};
 pub use transport::{
     InterfaceError, LatestPublisher, LatestSubscriber, Received, iceoryx2_config, open_node,
     open_service, publisher, subscriber,
 };
 pub use validate::ValidationParams;
-
-/// Wire protocol version; every header carries it and receivers refuse any other.
-/// Any change of a message layout, meaning or type name increments it.
-pub const PROTOCOL_VERSION: u32 = 1;
-/// Joint slots in `JointState` and `JointCommand`.
-pub const MAX_JOINTS: usize = 12;
-/// Obstacle slots in `Observation` and `GroundTruth`.
-pub const MAX_OBSERVED_OBSTACLES: usize = 32;
-
-/// What every message type offers.
-pub trait Message:
-    iceoryx2::prelude::ZeroCopySend + Copy + core::fmt::Debug + Send + 'static
-{
-    /// The topic it travels on.
-    const TOPIC: Topic;
-    /// `size_of::<Self>()`, as documented.
-    const SIZE: usize;
-    /// Its header.
-    fn header(&self) -> &Header;
-    /// Decodes `bytes` (exactly [`Self::SIZE`] of them, native byte order) field by
-    /// field at the documented offsets; `None` for another length. Safe for any
-    /// content; the result is not validated.
-    fn from_bytes(bytes: &[u8]) -> Option<Self>;
-}

@@ -60,11 +60,10 @@ pub struct TrueObstacle {
     pub flags: u32,
 }
 
-/// Size of [`TrueObstacle`] in bytes.
-pub const TRUE_OBSTACLE_SIZE: usize = 48;
-const _: () = assert!(size_of::<TrueObstacle>() == TRUE_OBSTACLE_SIZE);
-const _: () = assert!(align_of::<TrueObstacle>() == 8);
-const _: () = assert!(TRUE_OBSTACLE_SIZE == 5 * 8 + 4 + 4);
+pin_layout!(
+    /// Size of [`TrueObstacle`] in bytes.
+    TRUE_OBSTACLE_SIZE: TrueObstacle = 48, fields 5 * 8 + 4 + 4
+);
 
 /// How the run goes, judged by the scene against the true geometry. 80 bytes, align 8.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
@@ -95,11 +94,10 @@ pub struct Evaluation {
     pub contacts: u32,
 }
 
-/// Size of [`Evaluation`] in bytes.
-pub const EVALUATION_SIZE: usize = 80;
-const _: () = assert!(size_of::<Evaluation>() == EVALUATION_SIZE);
-const _: () = assert!(align_of::<Evaluation>() == 8);
-const _: () = assert!(EVALUATION_SIZE == 9 * 8 + 4 + 4);
+pin_layout!(
+    /// Size of [`Evaluation`] in bytes.
+    EVALUATION_SIZE: Evaluation = 80, fields 9 * 8 + 4 + 4
+);
 
 /// The true scene and its evaluation. 1696 bytes, align 8.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
@@ -122,13 +120,9 @@ pub struct GroundTruth {
     pub evaluation: Evaluation,
 }
 
-/// Size of [`GroundTruth`] in bytes.
-pub const GROUND_TRUTH_SIZE: usize = 1696;
-const _: () = assert!(size_of::<GroundTruth>() == GROUND_TRUTH_SIZE);
-const _: () = assert!(align_of::<GroundTruth>() == 8);
-const _: () = assert!(
-    GROUND_TRUTH_SIZE
-        == 24 + 4 + 4 + 6 * 8 + MAX_OBSERVED_OBSTACLES * TRUE_OBSTACLE_SIZE + EVALUATION_SIZE
+pin_layout!(
+    /// Size of [`GroundTruth`] in bytes.
+    GROUND_TRUTH_SIZE: GroundTruth = 1696, fields 24 + 4 + 4 + 6 * 8 + MAX_OBSERVED_OBSTACLES * TRUE_OBSTACLE_SIZE + EVALUATION_SIZE
 );
 
 impl Default for GroundTruth {
@@ -241,10 +235,10 @@ impl Evaluation {
         let reach = 2.0 * p.max_abs_coordinate_mm;
         if flags & EVAL_ARM_KNOWN != 0 {
             let e = self.ee_position_error_mm;
-            validate::within("evaluation.ee_position_error_mm", 0, e, 0.0, reach, src)?;
+            validate::within("evaluation.ee_position_error_mm", 0, e, 0.0..=reach, src)?;
             let o = self.ee_orientation_error_rad;
             let pi = core::f64::consts::PI;
-            validate::within("evaluation.ee_orientation_error_rad", 0, o, 0.0, pi, src)?;
+            validate::within("evaluation.ee_orientation_error_rad", 0, o, 0.0..=pi, src)?;
         }
         if flags & EVAL_CLEARANCE_VALID != 0 {
             validate::symmetric(
@@ -341,11 +335,7 @@ mod tests {
 
     #[test]
     fn each_bad_field_is_refused_with_its_reason() {
-        let cases: [crate::validate::Spoil<GroundTruth>; 11] = [
-            (
-                |m| m.header.protocol_version = 0,
-                RejectReason::ProtocolVersion,
-            ),
+        let cases: &[crate::validate::Spoil<GroundTruth>] = &[
             (|m| m.flags = 1 << 9, RejectReason::UnknownFlags),
             (|m| m.obstacle_count = 40, RejectReason::ObstacleCount),
             (|m| m.object_pose[1] = f64::NAN, RejectReason::NotFinite),
@@ -372,11 +362,6 @@ mod tests {
                 RejectReason::NotFinite,
             ),
         ];
-        assert_eq!(reason(&good()), None);
-        for (i, (spoil, want)) in cases.iter().enumerate() {
-            let mut m = good();
-            spoil(&mut m);
-            assert_eq!(reason(&m), Some(*want), "case {i}");
-        }
+        crate::validate::assert_refusals(good, |m| &mut m.header, reason, NOW, cases);
     }
 }

@@ -36,11 +36,10 @@ pub struct ObservedObstacle {
     pub flags: u32,
 }
 
-/// Size of [`ObservedObstacle`] in bytes.
-pub const OBSERVED_OBSTACLE_SIZE: usize = 32;
-const _: () = assert!(size_of::<ObservedObstacle>() == OBSERVED_OBSTACLE_SIZE);
-const _: () = assert!(align_of::<ObservedObstacle>() == 8);
-const _: () = assert!(OBSERVED_OBSTACLE_SIZE == 3 * 8 + 4 + 4);
+pin_layout!(
+    /// Size of [`ObservedObstacle`] in bytes.
+    OBSERVED_OBSTACLE_SIZE: ObservedObstacle = 32, fields 3 * 8 + 4 + 4
+);
 
 /// A (noisy) measurement of the object's pose and the obstacles. 1080 bytes, align 8.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
@@ -59,12 +58,9 @@ pub struct Observation {
     pub obstacles: [ObservedObstacle; MAX_OBSERVED_OBSTACLES],
 }
 
-/// Size of [`Observation`] in bytes.
-pub const OBSERVATION_SIZE: usize = 1080;
-const _: () = assert!(size_of::<Observation>() == OBSERVATION_SIZE);
-const _: () = assert!(align_of::<Observation>() == 8);
-const _: () = assert!(
-    OBSERVATION_SIZE == 24 + 4 + 4 + 3 * 8 + MAX_OBSERVED_OBSTACLES * OBSERVED_OBSTACLE_SIZE
+pin_layout!(
+    /// Size of [`Observation`] in bytes.
+    OBSERVATION_SIZE: Observation = 1080, fields 24 + 4 + 4 + 3 * 8 + MAX_OBSERVED_OBSTACLES * OBSERVED_OBSTACLE_SIZE
 );
 
 impl Default for Observation {
@@ -154,7 +150,7 @@ pub(crate) fn check_circle(
     let c = p.max_abs_coordinate_mm;
     let x = validate::symmetric(fields[0], index, x, c, src)?;
     let y = validate::symmetric(fields[1], index, y, c, src)?;
-    let r = validate::within(fields[2], index, r, 0.0, p.max_radius_mm, src)?;
+    let r = validate::within(fields[2], index, r, 0.0..=p.max_radius_mm, src)?;
     if r == 0.0 {
         return Err(Rejection::OutOfRange {
             field: fields[2],
@@ -315,19 +311,7 @@ mod tests {
 
     #[test]
     fn each_bad_field_is_refused_with_its_reason() {
-        let cases: [crate::validate::Spoil<Observation>; 11] = [
-            (
-                |m| m.header.protocol_version = 7,
-                RejectReason::ProtocolVersion,
-            ),
-            (
-                |m| m.header.stamp_ns = NOW + 2_000_000,
-                RejectReason::StampInFuture,
-            ),
-            (
-                |m| m.header.stamp_ns = NOW - 600_000_000,
-                RejectReason::StampTooOld,
-            ),
+        let cases: &[crate::validate::Spoil<Observation>] = &[
             (|m| m.flags = 0b11, RejectReason::UnknownFlags),
             (|m| m.obstacle_count = 33, RejectReason::ObstacleCount),
             (|m| m.object_pose[0] = f64::NAN, RejectReason::NotFinite),
@@ -340,12 +324,7 @@ mod tests {
                 RejectReason::NotFinite,
             ),
         ];
-        assert_eq!(reason(&good()), None);
-        for (i, (spoil, want)) in cases.iter().enumerate() {
-            let mut m = good();
-            spoil(&mut m);
-            assert_eq!(reason(&m), Some(*want), "case {i}");
-        }
+        crate::validate::assert_refusals(good, |m| &mut m.header, reason, NOW, cases);
     }
 
     #[test]

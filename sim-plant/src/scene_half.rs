@@ -17,15 +17,20 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Sender;
 
-use iceoryx2::prelude::{Config, ipc};
+use iceoryx2::prelude::{Config, Node, ipc};
 use pursuit_core::arm::ArmModel;
-use pursuit_interface::{GroundTruth, Header, JointState, Observation, ServiceNames, transport};
-use pursuitd::clock::monotonic_ns;
-use pursuitd::timing::Periodic;
+use pursuit_interface::cleanup::reclaim_with;
+use pursuit_interface::reject::FirstOfKind;
+use pursuit_interface::{
+    GroundTruth, Header, JointState, LatestPublisher, LatestSubscriber, Observation, ServiceNames,
+    transport,
+};
+use pursuit_rt::clock::monotonic_ns;
+use pursuit_rt::timing::Periodic;
 
 use crate::evaluate::{EvalSummary, Evaluator};
-use crate::run::{Ready, RunError};
 use crate::scene::SceneSim;
+use crate::startup::{Ready, RunError};
 
 /// iceoryx2 node name of the scene half.
 pub const SCENE_NODE: &str = "sim-plant-scene";
@@ -80,30 +85,49 @@ fn count_error(errors: &mut u64, e: &transport::InterfaceError) {
     }
 }
 
+/// The scene thread's node, ports and sleeper.
+struct Ports {
+    node: Node<ipc::Service>,
+    states: LatestSubscriber<ipc::Service, JointState>,
+    observations: LatestPublisher<ipc::Service, Observation>,
+    truths: LatestPublisher<ipc::Service, GroundTruth>,
+    periodic: Periodic,
+}
+
 impl SceneHalf {
+    /// Opens the node (reclaiming dead ones) and the ports; the sleeper at the rate.
+    fn open(&self) -> Result<Ports, RunError> {
+        let node = interface(transport::open_node::<ipc::Service>(
+            &self.config,
+            SCENE_NODE,
+        ))?;
+        reclaim_with(&node);
+        Ok(Ports {
+            states: interface(transport::subscriber(&node, &self.names))?,
+            observations: interface(transport::publisher(&node, &self.names))?,
+            truths: interface(transport::publisher(&node, &self.names))?,
+            periodic: Periodic::new(self.rate_hz).map_err(|source| RunError::Rate {
+                half: "scene",
+                source,
+            })?,
+            node,
+        })
+    }
+
     /// Runs until `stop`; reports set-up success or failure on `ready` first.
     pub fn run(
         self,
         stop: &Arc<AtomicBool>,
         ready: &Sender<Result<Ready, RunError>>,
     ) -> Option<SceneReport> {
-        let setup = (|| {
-            let node = interface(transport::open_node::<ipc::Service>(
-                &self.config,
-                SCENE_NODE,
-            ))?;
-            node.try_cleanup_dead_nodes();
-            let states = interface(transport::subscriber::<_, JointState>(&node, &self.names))?;
-            let observations =
-                interface(transport::publisher::<_, Observation>(&node, &self.names))?;
-            let truths = interface(transport::publisher::<_, GroundTruth>(&node, &self.names))?;
-            let periodic = Periodic::new(self.rate_hz).map_err(|source| RunError::Rate {
-                half: "scene",
-                source,
-            })?;
-            Ok((node, states, observations, truths, periodic))
-        })();
-        let (node, states, observations, truths, mut periodic) = match setup {
+        let setup = self.open();
+        let Ports {
+            node,
+            states,
+            observations,
+            truths,
+            mut periodic,
+        } = match setup {
             Ok(s) => s,
             Err(e) => {
                 let _ = ready.send(Err(e));
@@ -129,7 +153,7 @@ impl SceneHalf {
             summary: evaluator.summary(),
             ipc_errors: 0,
         };
-        let mut logged = [false; 16];
+        let mut logged = FirstOfKind::new();
         let mut grasp_logged = false;
         let mut seq = 0u64;
         let mut now = start;
@@ -139,14 +163,12 @@ impl SceneHalf {
             // Every drained state is offered (a second publisher must not hide the
             // plant's); the clock after the receive: no stamp can be ahead of it.
             let received = states.for_each_new(|m| {
-                if let Err(e) = evaluator.offer_state(monotonic_ns(), m) {
-                    let code = crate::arm::reason_code(e.reason());
-                    if !logged[code] {
-                        logged[code] = true;
-                        tracing::warn!(
-                            "scene: joint state refused: {e} (first of this kind; further ones are counted)"
-                        );
-                    }
+                if let Err(e) = evaluator.offer_state(monotonic_ns(), m)
+                    && logged.first(e.reason())
+                {
+                    tracing::warn!(
+                        "scene: joint state refused: {e} (first of this kind; further ones are counted)"
+                    );
                 }
             });
             if let Err(e) = received {
@@ -176,7 +198,7 @@ impl SceneHalf {
             now = wake.woke_ns;
         }
         report.summary = evaluator.summary();
-        node.try_cleanup_dead_nodes();
+        reclaim_with(&node);
         drop(states);
         drop(observations);
         drop(truths);

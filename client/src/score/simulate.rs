@@ -8,7 +8,7 @@ use anyhow::Result;
 use clap::Args;
 
 use super::scene;
-use crate::run::dir::default_run_dir;
+use crate::operations::run::dir::default_run_dir;
 use crate::scenarios;
 
 /// `pursuit simulate` arguments.
@@ -31,7 +31,7 @@ pub struct SimulateArgs {
 /// Runs `pursuit simulate`.
 pub fn execute(args: &SimulateArgs) -> Result<()> {
     let overrides = scenarios::parse_overrides(&args.set)?;
-    let s = scenarios::load_with(&args.scenario, &overrides)?;
+    let s = scenarios::load(&args.scenario, &overrides)?;
     scenarios::warn(&s);
     let run = scene::run(&s)?;
     let summary = scene::summary(&run);

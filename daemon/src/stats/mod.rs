@@ -1,4 +1,4 @@
-//! The measured figures the daemon keeps (DESIGN.md, "Measured figures"), in ns.
+//! The measured figures the daemon keeps (docs/architecture.md, "Measured figures"), in ns.
 //!
 //! Data flow, with nothing on the control thread that allocates, locks or logs:
 //!
@@ -22,7 +22,7 @@ mod sink;
 
 pub use collector::{MetricSummary, StatsCollector, StatsSummary};
 pub use record::{FLAG_BITS, Metric, NONE, PlannerRecord, TickRecord};
-pub use sink::{PlannerSink, TickSink};
+pub use sink::{PlannerSink, Sink, TickSink};
 
 use std::path::PathBuf;
 use std::sync::Arc;

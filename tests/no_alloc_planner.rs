@@ -6,11 +6,11 @@
 
 use std::hint::black_box;
 
-use pursuit_client::bench::planner::{OBSERVATION_HZ, observation};
+use pursuit_client::measurement::planner::{OBSERVATION_HZ, observation};
 use pursuit_core::arm::{ArmModel, joints_from};
 use pursuit_core::pipeline::{PipelineParams, ScenePlanner};
 use pursuit_core::predict::{PredictMode, PredictParams};
-use pursuitd::alloc_count::{CountingAlloc, count_allocs};
+use pursuit_rt::alloc_count::{CountingAlloc, count_allocs};
 
 #[global_allocator]
 static A: CountingAlloc = CountingAlloc;

@@ -106,7 +106,8 @@ fn daemon_refuses_a_plant_of_another_protocol_version() {
     assert_eq!(v["phase"], "waiting", "{v}");
     let e = v["last_error"].as_str().expect("last_error");
     assert!(
-        e.contains("protocol version 0") && e.contains("expected 1"),
+        e.contains("protocol version 0")
+            && e.contains(&format!("expected {}", pursuit_interface::PROTOCOL_VERSION)),
         "names both versions: {e}"
     );
     assert!(daemon.stop(Duration::from_secs(5)).success(), "pursuitd");

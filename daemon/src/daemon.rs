@@ -355,6 +355,8 @@ pub fn daemon_summary(
         saturated_values: summary.saturated_values,
         phase: shared.phase().name().to_owned(),
         path: shared.path.load(Relaxed),
+        path_changes: shared.path_changes.load(Relaxed),
+        blocked_s: shared.blocked_ns.load(Relaxed) as f64 / 1e9,
         plant_losses: shared.plant_losses.load(Relaxed),
         scene_losses: shared.scene_losses.load(Relaxed),
         phase_transitions: shared.phase_transitions.load(Relaxed),

@@ -2,9 +2,14 @@
 //! its own [`ScenePlanner`]. It feeds every new valid observation to
 //! `planner.observe`; once the history spans the observation phase (`observe_s`) it
 //! plans on every new observation and at least at `planner_rate_hz`, with the arm's
-//! current frames, and writes the outcome into the wait-free hand-off. The control
-//! thread never waits for it. It stops planning once the control side committed to
-//! a plan (`Shared::plan_accepted`), since `Guidance` follows only the first.
+//! current joints (`ScenePlanner::plan_at`: the path choice of eq. 22 and, when
+//! `planner.motion` is on, a joint-space motion plan, made anew when the control
+//! side reports the arm blocked, `Shared::blocked`), and writes the outcome into the
+//! wait-free hand-off. The control thread never waits for it. With re-planning on
+//! (`planner.replan`, the default) it keeps planning while the arm tracks, and the
+//! control side's `Guidance::offer_plan` decides, with hysteresis, whether to change
+//! paths; with it off it stops once the control side committed to the first plan
+//! (`Shared::plan_accepted`), as the paper does.
 //!
 //! It validates what it reads like the control thread but does not count
 //! rejections (the control thread counts each message once).
@@ -61,6 +66,8 @@ pub fn run_planner_thread(mut s: PlannerSetup) -> Result<(), DaemonError> {
         .map_err(|e| DaemonError::ipc("planner thread", e))?;
     let mut planner = s.algorithm.planner()?;
     let arm = s.algorithm.arm;
+    planner.set_arm(arm, s.algorithm.limits);
+    let replan = s.algorithm.pipeline.replan.enabled;
     let joints = s.algorithm.joints();
     let prediction = s.algorithm.pipeline.prediction;
     let observe_s = s.algorithm.pipeline.observe_s;
@@ -113,7 +120,7 @@ pub fn run_planner_thread(mut s: PlannerSetup) -> Result<(), DaemonError> {
                 }
             }
         });
-        if !prediction || s.shared.plan_accepted.load(Ordering::Relaxed) {
+        if !prediction || (!replan && s.shared.plan_accepted.load(Ordering::Relaxed)) {
             continue;
         }
         let Some(qq) = q else { continue };
@@ -123,7 +130,8 @@ pub fn run_planner_thread(mut s: PlannerSetup) -> Result<(), DaemonError> {
             continue;
         }
         let t0 = monotonic_ns();
-        let outcome = planner.plan(&arm.frames(&qq), arm.reach());
+        let blocked = s.shared.blocked.load(Ordering::Relaxed);
+        let outcome = planner.plan_at(&qq, &arm, blocked);
         let t1 = monotonic_ns();
         last_plan_ns = t1;
         s.sink.push(PlannerRecord {

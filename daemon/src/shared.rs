@@ -32,8 +32,16 @@ pub struct Shared {
     pub path: AtomicU32,
     /// `id` of the via obstacle, or `NO_OBSTACLE_ID`.
     pub path_obstacle_id: AtomicU32,
-    /// The control side has committed to a plan; the planner may stop planning.
+    /// The control side has committed to a plan; without re-planning
+    /// (`planner.replan = false`) the planner stops planning.
     pub plan_accepted: AtomicBool,
+    /// Times the path in force changed after the first plan.
+    pub path_changes: AtomicU64,
+    /// The avoidance constraints hold the arm back from its goal now
+    /// (`Guidance::is_blocked`); the planner plans its motion anew when set.
+    pub blocked: AtomicBool,
+    /// Time the arm has spent blocked so far, ns.
+    pub blocked_ns: AtomicU64,
     /// Control ticks run.
     pub ticks: AtomicU64,
     /// Deadlines skipped because a tick woke a whole period late or more.
@@ -65,6 +73,9 @@ impl Default for Shared {
             path: AtomicU32::new(0),
             path_obstacle_id: AtomicU32::new(NO_OBSTACLE_ID),
             plan_accepted: AtomicBool::new(false),
+            path_changes: AtomicU64::new(0),
+            blocked: AtomicBool::new(false),
+            blocked_ns: AtomicU64::new(0),
             ticks: AtomicU64::new(0),
             missed_deadlines: AtomicU64::new(0),
             plant_losses: AtomicU64::new(0),
@@ -167,8 +178,11 @@ pub enum Event {
         /// Why it was refused.
         rejection: Rejection,
     },
-    /// The control side committed to the planner's path.
+    /// The control side committed to the planner's path (the first, or another one
+    /// the planner handed over while tracking).
     PlanAccepted {
+        /// Path changes before this one (0: the first plan).
+        changes: u64,
         /// C_k.
         path: u32,
         /// Via obstacle id, or `NO_OBSTACLE_ID`.
@@ -243,11 +257,15 @@ impl std::fmt::Display for Event {
                 rejection.reason().name()
             ),
             Event::PlanAccepted {
+                changes,
                 path,
                 obstacle_id,
                 feasible,
                 grasp_point,
             } => {
+                if *changes > 0 {
+                    write!(f, "path change {changes}: ")?;
+                }
                 write!(f, "path C{path}")?;
                 if *obstacle_id != NO_OBSTACLE_ID {
                     write!(f, " via obstacle {obstacle_id}")?;

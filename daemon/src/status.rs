@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use pursuit_interface::daemon_to_client::{
-    LATENCY_SLOTS, STATUS_RT_FIFO, STATUS_RT_MLOCK, STATUS_RT_PINNED,
+    LATENCY_SLOTS, STATUS_BLOCKED, STATUS_RT_FIFO, STATUS_RT_MLOCK, STATUS_RT_PINNED,
 };
 use pursuit_interface::reject::FirstOfKind;
 use pursuit_interface::{
@@ -79,7 +79,11 @@ pub fn fill_status(
 ) {
     let rl = Ordering::Relaxed;
     status.phase = shared.phase.load(rl);
-    status.flags = shared.connection_flags.load(rl) | rt_flags(shared.rt.get());
+    status.flags = shared.connection_flags.load(rl)
+        | rt_flags(shared.rt.get())
+        | pursuit_interface::bits(&[(shared.blocked.load(rl), STATUS_BLOCKED)]);
+    status.path_changes = shared.path_changes.load(rl);
+    status.blocked_ns = shared.blocked_ns.load(rl);
     status.path = shared.path.load(rl);
     status.path_obstacle_id = shared.path_obstacle_id.load(rl);
     status.ticks = shared.ticks.load(rl);
@@ -104,7 +108,7 @@ pub fn fill_status(
 }
 
 /// What makes a status message due at once when it changes.
-fn change_key(shared: &Shared) -> (u32, u32, u64, u64, u32) {
+fn change_key(shared: &Shared) -> (u32, u32, u64, u64, u32, u64, bool) {
     let rl = Ordering::Relaxed;
     (
         shared.phase.load(rl),
@@ -112,6 +116,8 @@ fn change_key(shared: &Shared) -> (u32, u32, u64, u64, u32) {
         shared.plant_losses.load(rl),
         shared.scene_losses.load(rl),
         shared.path.load(rl),
+        shared.path_changes.load(rl),
+        shared.blocked.load(rl),
     )
 }
 

@@ -131,19 +131,23 @@ pub const STATUS_RT_FIFO: u32 = 1 << 2;
 pub const STATUS_RT_MLOCK: u32 = 1 << 3;
 /// `DaemonStatus::flags`: the control thread is pinned to a CPU.
 pub const STATUS_RT_PINNED: u32 = 1 << 4;
+/// `DaemonStatus::flags`: the avoidance constraints hold the arm back from its goal
+/// now (it keeps them and slides along them rather than push).
+pub const STATUS_BLOCKED: u32 = 1 << 5;
 /// Every defined `DaemonStatus::flags` bit.
 pub const STATUS_KNOWN_FLAGS: u32 = STATUS_PLANT_CONNECTED
     | STATUS_SCENE_CONNECTED
     | STATUS_RT_FIFO
     | STATUS_RT_MLOCK
-    | STATUS_RT_PINNED;
+    | STATUS_RT_PINNED
+    | STATUS_BLOCKED;
 
 /// `DaemonStatus::path_obstacle_id` when the path passes no obstacle.
 pub const NO_OBSTACLE_ID: u32 = u32::MAX;
 /// Largest `DaemonStatus::path`: C_1 direct plus one path per observable obstacle.
 pub const MAX_PATH_INDEX: u32 = 1 + MAX_OBSERVED_OBSTACLES as u32;
 
-/// The daemon's state, counters and latency summary. 680 bytes, align 8.
+/// The daemon's state, counters and latency summary. 696 bytes, align 8.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
 #[type_name("pursuit::DaemonStatus")]
@@ -183,12 +187,18 @@ pub struct DaemonStatus {
     pub latency: [LatencySummary; LATENCY_SLOTS],
     /// Offset 552. Last error, UTF-8, NUL-padded; all 0 when none.
     pub last_error: [u8; STATUS_TEXT_BYTES],
+    /// Offset 680. Times the path in force changed after the first plan (the
+    /// planner handed over another path while tracking).
+    pub path_changes: u64,
+    /// Offset 688. Time the constraints held the arm back from the goal so far, ns
+    /// (`STATUS_BLOCKED` says whether it is now).
+    pub blocked_ns: u64,
 }
 
 const _: () = assert!(size_of::<LatencySummary>() == 40);
 pin_layout!(
     /// Size of [`DaemonStatus`] in bytes.
-    DAEMON_STATUS_SIZE: DaemonStatus = 680, fields 24 + 6 * 4 + 7 * 8 + REJECT_COUNTER_SLOTS * 8 + LATENCY_SLOTS * 40 + STATUS_TEXT_BYTES
+    DAEMON_STATUS_SIZE: DaemonStatus = 696, fields 24 + 6 * 4 + 7 * 8 + REJECT_COUNTER_SLOTS * 8 + LATENCY_SLOTS * 40 + STATUS_TEXT_BYTES + 2 * 8
 );
 
 impl Default for DaemonStatus {
@@ -211,6 +221,8 @@ impl Default for DaemonStatus {
             rejected: [0; REJECT_COUNTER_SLOTS],
             latency: [LatencySummary::default(); LATENCY_SLOTS],
             last_error: [0; STATUS_TEXT_BYTES],
+            path_changes: 0,
+            blocked_ns: 0,
         }
     }
 }
@@ -328,6 +340,8 @@ impl Message for DaemonStatus {
             };
         }
         m.last_error = r.bytes();
+        m.path_changes = r.u64();
+        m.blocked_ns = r.u64();
         (r.offset() == DAEMON_STATUS_SIZE).then_some(m)
     }
 }
@@ -382,7 +396,9 @@ mod tests {
         assert_eq!(offset_of!(DaemonStatus, latency), 232);
         assert_eq!(offset_of!(DaemonStatus, last_error), 552);
         assert_eq!(offset_of!(LatencySummary, p999_ns), 24);
-        assert_eq!(size_of::<DaemonStatus>(), 680);
+        assert_eq!(offset_of!(DaemonStatus, path_changes), 680);
+        assert_eq!(offset_of!(DaemonStatus, blocked_ns), 688);
+        assert_eq!(size_of::<DaemonStatus>(), 696);
     }
 
     #[test]

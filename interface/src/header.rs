@@ -6,7 +6,7 @@ use crate::wire::Reader;
 
 /// Wire protocol version; every header carries it and receivers refuse any other.
 /// Any change of a message layout, meaning or type name increments it.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// The first 24 bytes of every message.
 ///

@@ -12,7 +12,7 @@
 //! | [`daemon_to_plant`] | daemon → plant | [`JointCommand`] (224 B) | `{prefix}/joint_command` |
 //! | [`scene_to_daemon`] | scene → daemon | [`Observation`] (1080 B) | `{prefix}/observation` |
 //! | [`scene_to_client`] | scene → client | [`GroundTruth`] (1696 B) | `{prefix}/ground_truth` |
-//! | [`daemon_to_client`] | daemon → client | [`DaemonStatus`] (680 B) | `{prefix}/status` |
+//! | [`daemon_to_client`] | daemon → client | [`DaemonStatus`] (696 B) | `{prefix}/status` |
 //! | [`client_to_daemon`] | client → daemon | [`ControlRequest`] (32 B) | `{prefix}/control` |
 //!
 //! Beside the messages, [`summary`] is the daemon's run summary file (`summary.json`,

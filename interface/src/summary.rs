@@ -93,6 +93,12 @@ pub struct DaemonSummary {
     pub phase: String,
     /// Chosen path C_k at the end (0: none).
     pub path: u32,
+    /// Times the path in force changed after the first plan.
+    #[serde(default)]
+    pub path_changes: u64,
+    /// Time the avoidance constraints held the arm back from its goal, s.
+    #[serde(default)]
+    pub blocked_s: f64,
     /// Times the plant went silent.
     pub plant_losses: u64,
     /// Times the observations went stale.

@@ -28,7 +28,7 @@ import tomllib
 import iceoryx2 as iox2
 
 MAX_JOINTS = 12
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
 J = ctypes.c_double * MAX_JOINTS
 
 # JointState.flags (3.1)

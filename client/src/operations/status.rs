@@ -11,8 +11,8 @@ use std::time::Duration;
 use anyhow::Result;
 use clap::Args;
 use pursuit_interface::daemon_to_client::{
-    NO_OBSTACLE_ID, STATUS_PLANT_CONNECTED, STATUS_RT_FIFO, STATUS_RT_MLOCK, STATUS_RT_PINNED,
-    STATUS_SCENE_CONNECTED,
+    NO_OBSTACLE_ID, STATUS_BLOCKED, STATUS_PLANT_CONNECTED, STATUS_RT_FIFO, STATUS_RT_MLOCK,
+    STATUS_RT_PINNED, STATUS_SCENE_CONNECTED,
 };
 use pursuit_interface::scene_to_client::{
     EVAL_ARM_KNOWN, EVAL_CLEARANCE_VALID, EVAL_GRASPED, EVAL_IN_COLLISION,
@@ -111,6 +111,11 @@ pub fn path_name(path: u32) -> Option<String> {
 /// ns to us (exact to the ns: three decimals).
 pub fn ns_to_us(ns: u64) -> f64 {
     ns as f64 / 1e3
+}
+
+/// ns to s, rounded to the ms.
+pub fn ns_to_s(ns: u64) -> f64 {
+    (ns as f64 / 1e6).round() / 1e3
 }
 
 /// `{count, p50, p99, p999, max}` of a latency summary, in microseconds.
@@ -222,6 +227,9 @@ pub fn status_json(
         "scene_connected": s.flags & STATUS_SCENE_CONNECTED != 0,
         "path": path_name(s.path),
         "path_obstacle_id": (s.path_obstacle_id != NO_OBSTACLE_ID).then_some(s.path_obstacle_id),
+        "path_changes": s.path_changes,
+        "blocked": s.flags & STATUS_BLOCKED != 0,
+        "blocked_s": ns_to_s(s.blocked_ns),
         "joint_count": s.joint_count,
         "rate_hz": s.rate_hz,
         "counters": counters_json(s),
@@ -257,6 +265,13 @@ pub fn status_text(
         yes(f & STATUS_PLANT_CONNECTED != 0),
         yes(f & STATUS_SCENE_CONNECTED != 0),
         path_name(s.path).unwrap_or_else(|| "-".into())
+    );
+    let _ = writeln!(
+        o,
+        "path changes {}  blocked: {} ({:.2} s so far)",
+        s.path_changes,
+        yes(f & STATUS_BLOCKED != 0),
+        ns_to_s(s.blocked_ns)
     );
     let _ = writeln!(
         o,

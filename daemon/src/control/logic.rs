@@ -154,7 +154,8 @@ pub struct ControlLogic {
     scene_stale: bool,
     pending_obs_stamp: Option<u64>,
     pending_plan: Option<PlanOutcome>,
-    plan_reported: bool,
+    /// Plans reported so far (the first plus every path change).
+    plans_reported: u64,
     obstacle_ids: [u32; MAX_OBSERVED_OBSTACLES],
     obs_buf: pipeline::Observation,
     command_seq: u64,
@@ -188,7 +189,7 @@ impl ControlLogic {
             scene_stale: false,
             pending_obs_stamp: None,
             pending_plan: None,
-            plan_reported: false,
+            plans_reported: 0,
             obstacle_ids: [0; MAX_OBSERVED_OBSTACLES],
             obs_buf: pipeline::Observation::empty(0.0),
             command_seq: 0,
@@ -356,14 +357,22 @@ impl ControlLogic {
         }
     }
 
+    /// Publishes the path in force when it is new (the first plan, or a path
+    /// change), and the blocked state every tick.
     fn report_plan(&mut self) {
-        if self.plan_reported {
-            return;
-        }
+        let s = &self.shared;
+        s.blocked
+            .store(self.guidance.is_blocked(), Ordering::Relaxed);
+        s.blocked_ns
+            .store((self.guidance.blocked_s() * 1e9) as u64, Ordering::Relaxed);
+        let changes = self.guidance.path_changes();
         let Some(plan) = self.guidance.plan().copied() else {
             return;
         };
-        self.plan_reported = true;
+        if self.plans_reported > changes {
+            return;
+        }
+        self.plans_reported = changes + 1;
         let (path, obstacle_id) = match plan.choice {
             PathChoice::Direct => (1, NO_OBSTACLE_ID),
             PathChoice::Via { path, obstacle } => (
@@ -378,9 +387,11 @@ impl ControlLogic {
         s.path.store(path, Ordering::Relaxed);
         s.path_obstacle_id.store(obstacle_id, Ordering::Relaxed);
         s.plan_accepted.store(true, Ordering::Relaxed);
+        s.path_changes.store(changes, Ordering::Relaxed);
         self.events.push(
             &self.shared,
             Event::PlanAccepted {
+                changes,
                 path,
                 obstacle_id,
                 feasible: plan.feasible,
@@ -491,10 +502,13 @@ impl ControlLogic {
         if let Some(plan) = input.plan {
             self.pending_plan = Some(plan);
         }
-        if self.guidance.plan().is_none() && self.guidance.wants_plan(t) {
-            if let Some(plan) = self.pending_plan.take() {
-                self.guidance.set_plan(plan);
-            }
+        // Held until the observation phase is over; then every new plan is offered
+        // (the guidance keeps its path unless the plans find it infeasible or the
+        // arm stalls, with hysteresis).
+        if self.guidance.wants_plan(t)
+            && let Some(plan) = self.pending_plan.take()
+        {
+            self.guidance.offer_plan(plan, t);
         }
 
         let fault_hold = input.hold_requested || self.scene_stale;

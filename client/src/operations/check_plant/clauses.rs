@@ -447,7 +447,7 @@ pub fn refuses_nan(probe: &mut Probe, arm: &Arm) -> Result<Clause> {
     refusal_clause(probe, arm, c, "", nan, false)
 }
 
-/// §3.2 item 1, §5: commands of protocol version 2 toward an offset are refused,
+/// §3.2 item 1, §5: commands of the next protocol version toward an offset are refused,
 /// counted and flagged, and the arm does not move toward them.
 pub fn refuses_wrong_version(probe: &mut Probe, arm: &Arm) -> Result<Clause> {
     let c = Clause::new("refuses_wrong_version", "3.2 (1), 5", "commands_refused");

@@ -1,10 +1,14 @@
 //! Opening nodes, services and latest-value ports with the contract's settings.
 //!
 //! Quality of service for every topic (IPC-NOTES.md): `history_size(1)` (a late
-//! subscriber gets the last sample), `subscriber_max_buffer_size(1)` and
-//! `enable_safe_overflow(true)` (a new sample replaces an unread one), subscriber
+//! subscriber gets the last sample), `enable_safe_overflow(true)` (a new sample
+//! replaces the oldest unread one; a publisher never blocks), subscriber
 //! `buffer_size(1)`. Readers drain `receive()` and keep the last sample
-//! ([`LatestSubscriber::latest`]). Nodes are built with
+//! ([`LatestSubscriber::latest`]). A service is created with room for
+//! [`service_buffer_size`] samples per subscriber, so that an observer that must
+//! see every sample (`pursuit record`) can buffer between its polls; latest-value
+//! readers still ask for one. Opening does not require that room: a service another
+//! participant created with less (interface version 1 said 1) still opens. Nodes are built with
 //! `SignalHandlingMode::Disabled`, so iceoryx2 never replaces the application's
 //! Ctrl-C handling.
 //!
@@ -26,8 +30,27 @@ use crate::names::{ServiceNames, Topic};
 
 /// History a late subscriber receives, samples.
 pub const HISTORY_SIZE: usize = 1;
-/// Samples a subscriber buffers; with safe overflow the newest replaces the oldest.
+/// Samples a latest-value subscriber buffers; with safe overflow the newest replaces
+/// the oldest.
 pub const SUBSCRIBER_BUFFER_SIZE: usize = 1;
+/// Attempts of [`open_service`] when the service appears or goes between its open and
+/// its create (another process creating or removing it at the same moment).
+pub const OPEN_OR_CREATE_ATTEMPTS: usize = 100;
+
+/// Samples per subscriber that a service of `topic` is created with
+/// (`subscriber_max_buffer_size`): a quarter of a second of the 1 kHz topics, over a
+/// second of the 50 Hz ones. Latest-value readers use 1 of them; a recorder uses all,
+/// so that nothing is lost while it writes a chunk or the machine stalls. The memory
+/// is per publisher: `8 subscribers x (this + 2) x message size` (1.1 MB for
+/// `joint_state`).
+pub const fn service_buffer_size(topic: Topic) -> usize {
+    match topic {
+        Topic::JointState | Topic::JointCommand => 256,
+        Topic::Observation | Topic::GroundTruth => 64,
+        Topic::Status => 32,
+        Topic::Control => 8,
+    }
+}
 
 /// A failure to set up or use the shared-memory contract. Every variant names what it
 /// was about (file, node, service or topic) and carries iceoryx2's error.
@@ -155,22 +178,58 @@ pub fn open_node<S: Service>(config: &Config, name: &str) -> Result<Node<S>, Int
         })
 }
 
-/// Opens (or creates) the service of `T::TOPIC` with the latest-value settings.
+/// Opens the service of `T::TOPIC`, or creates it with the contract's settings and
+/// [`service_buffer_size`] samples per subscriber.
+///
+/// Opening checks the type, the history and the overflow setting, not the buffer
+/// room, which iceoryx2 can only check as a minimum: asking for 256 would refuse a
+/// service a plant created with 1. Hence open first, then create, retried (at most
+/// [`OPEN_OR_CREATE_ATTEMPTS`] times, 1 ms apart) while another process creates or
+/// removes the same service in between.
 pub fn open_service<S: Service, T: Message>(
     node: &Node<S>,
     names: &ServiceNames,
 ) -> Result<PortFactory<S, T, ()>, InterfaceError> {
+    use iceoryx2::service::builder::publish_subscribe::{
+        PublishSubscribeCreateError as Create, PublishSubscribeOpenError as Open,
+    };
     let name = names.get(T::TOPIC);
-    node.service_builder(name)
-        .publish_subscribe::<T>()
-        .history_size(HISTORY_SIZE)
-        .subscriber_max_buffer_size(SUBSCRIBER_BUFFER_SIZE)
-        .enable_safe_overflow(true)
-        .open_or_create()
-        .map_err(|source| InterfaceError::Service {
-            service: name.as_str().to_owned(),
-            source,
-        })
+    let err = |source| InterfaceError::Service {
+        service: name.as_str().to_owned(),
+        source,
+    };
+    let builder = || {
+        node.service_builder(name)
+            .publish_subscribe::<T>()
+            .history_size(HISTORY_SIZE)
+            .enable_safe_overflow(true)
+    };
+    let mut last = PublishSubscribeOpenOrCreateError::SystemInFlux;
+    for attempt in 0..OPEN_OR_CREATE_ATTEMPTS {
+        if attempt > 0 {
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        match builder().open() {
+            Ok(service) => return Ok(service),
+            Err(Open::DoesNotExist) => {}
+            Err(e @ (Open::HangsInCreation | Open::IsMarkedForDestruction)) => {
+                last = e.into();
+                continue;
+            }
+            Err(e) => return Err(err(e.into())),
+        }
+        match builder()
+            .subscriber_max_buffer_size(service_buffer_size(T::TOPIC))
+            .create()
+        {
+            Ok(service) => return Ok(service),
+            Err(e @ (Create::AlreadyExists | Create::IsBeingCreatedByAnotherInstance)) => {
+                last = e.into();
+            }
+            Err(e) => return Err(err(e.into())),
+        }
+    }
+    Err(err(last))
 }
 
 /// A publisher of one message type.

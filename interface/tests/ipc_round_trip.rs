@@ -195,6 +195,38 @@ fn a_peer_with_another_layout_under_our_type_name_is_refused() {
 }
 
 #[test]
+fn services_are_created_with_room_for_an_observer_and_open_whatever_a_peer_chose() {
+    let iso = Isolated::new("bf");
+    {
+        let node =
+            open_node::<iceoryx2::prelude::ipc::Service>(&iso.config, "buffers").expect("node");
+        // Created by us: the topic's room per subscriber.
+        let ours = open_service::<_, JointCommand>(&node, &iso.names).expect("service");
+        assert_eq!(
+            ours.static_config().subscriber_max_buffer_size(),
+            transport::service_buffer_size(Topic::JointCommand)
+        );
+        // Created by a peer that follows interface version 1 to the letter (room 1):
+        // still opened, with the peer's room.
+        let theirs = node
+            .service_builder(iso.names.get(Topic::Observation))
+            .publish_subscribe::<Observation>()
+            .history_size(1)
+            .subscriber_max_buffer_size(1)
+            .enable_safe_overflow(true)
+            .create()
+            .expect("peer's service");
+        let opened = open_service::<_, Observation>(&node, &iso.names).expect("opened");
+        assert_eq!(opened.static_config().subscriber_max_buffer_size(), 1);
+        // A latest-value subscriber works on both.
+        let _a = subscriber::<_, JointCommand>(&node, &iso.names).expect("subscriber");
+        let _b = subscriber::<_, Observation>(&node, &iso.names).expect("subscriber");
+        drop(theirs);
+    }
+    assert_eq!(iso.shm_leftovers(), Vec::<String>::new());
+}
+
+#[test]
 fn cleanup_leaves_nothing_behind() {
     let iso = Isolated::new("cl");
     {

@@ -279,7 +279,8 @@ def open_ports(prefix):
             node.service_builder(iox2.ServiceName.new(f"{prefix}/{suffix}"))
             .publish_subscribe(payload)
             .history_size(1)
-            .subscriber_max_buffer_size(1)
+            # Room for a recorder (docs/interface.md 1.2); this plant reads 1.
+            .subscriber_max_buffer_size(256)
             .enable_safe_overflow(True)
             .open_or_create()
         )

@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod check_plant;
+pub mod observe;
 pub mod plot;
 pub mod predict_cmd;
 pub mod reproduce;

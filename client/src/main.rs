@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use pursuit_client::{bench, check_plant, predict_cmd, reproduce, run, status, stop};
+use pursuit_client::{bench, check_plant, observe, predict_cmd, reproduce, run, status, stop};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -45,6 +45,12 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Check the plant attached to a prefix against docs/interface.md, clause by clause (no daemon may run).
     CheckPlant(check_plant::CheckPlantArgs),
+    /// Record every service of a prefix into an MCAP file (Foxglove-readable), until Ctrl-C.
+    Record(observe::record::RecordArgs),
+    /// Serve the 3D scene and the errors live to the Foxglove app (WebSocket), until Ctrl-C.
+    View(observe::view::ViewArgs),
+    /// Republish a recording's channels on their services with the recorded timing, restamped.
+    Replay(observe::replay::ReplayArgs),
     /// The echo peer of `pursuit bench` (started by it).
     #[command(hide = true)]
     BenchPeer(bench::peer::PeerArgs),
@@ -93,5 +99,8 @@ fn run(cli: Cli) -> Result<()> {
         Command::Bench(args) => bench::execute(&args),
         Command::CheckPlant(args) => check_plant::execute(&args),
         Command::BenchPeer(args) => bench::peer::execute(&args),
+        Command::Record(args) => observe::record::execute(&args),
+        Command::View(args) => observe::view::execute(&args),
+        Command::Replay(args) => observe::replay::execute(&args),
     }
 }

@@ -413,3 +413,17 @@ pub fn read<E: From<ReadError>>(
         }
     }
 }
+
+/// The entries of the metadata record called `name` (the last one, if repeated).
+pub fn metadata(path: &Path, name: &str) -> Result<Option<BTreeMap<String, String>>, ReadError> {
+    let mut found = None;
+    read::<ReadError>(path, |_, item| {
+        if let Item::Metadata { name: n, entries } = item
+            && n == name
+        {
+            found = Some(entries.clone());
+        }
+        Ok(())
+    })?;
+    Ok(found)
+}

@@ -161,6 +161,12 @@ impl Child {
         })
     }
 
+    /// Calls it `name` in reports (default: the binary's file name).
+    pub fn named(mut self, name: &str) -> Self {
+        name.clone_into(&mut self.name);
+        self
+    }
+
     /// Binary name.
     pub fn name(&self) -> &str {
         &self.name

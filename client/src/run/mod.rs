@@ -9,11 +9,13 @@
 //! | `path.svg`, `errors.svg`, `latency.svg` | figures |
 //! | `pursuitd.log`, `sim-plant.log` | the children's stdout and stderr |
 //! | `stats/` | the daemon's histogram files (its `--stats-dir`) |
+//! | `run.mcap`, `record.log` | every message of the run, for Foxglove and `pursuit replay` (not with `--no-record`; [`observers`]) |
 
 pub mod children;
 pub mod dir;
 pub mod figures;
 pub mod link;
+pub mod observers;
 pub mod progress;
 pub mod record;
 pub mod summary;
@@ -77,6 +79,15 @@ pub struct RunArgs {
     /// How long each child may take to exit after SIGINT before SIGKILL, s.
     #[arg(long, value_name = "S", default_value_t = 5.0)]
     pub stop_timeout: f64,
+    /// Do not record the run into `run.mcap` (`pursuit record`).
+    #[arg(long)]
+    pub no_record: bool,
+    /// Serve the 3D scene live to the Foxglove app during the run (`pursuit view`).
+    #[arg(long)]
+    pub view: bool,
+    /// Port of `--view`.
+    #[arg(long, value_name = "PORT", default_value_t = pursuit_record::live::DEFAULT_PORT)]
+    pub view_port: u16,
 }
 
 fn seconds(name: &str, v: f64) -> Result<Duration> {
@@ -297,8 +308,17 @@ pub fn execute(args: &RunArgs) -> Result<()> {
     let mut link = Link::open(&args.prefix, "pursuit-run", true)?;
     let mut progress = Progress::new(true);
     let mut kids: Vec<Child> = Vec::new();
+    let start_observers = || {
+        observers::Observers::start(
+            &args.prefix,
+            &scenario_arg(&args.scenario),
+            &run_dir,
+            !args.no_record,
+            args.view.then_some(args.view_port),
+        )
+    };
     let stats_dir = run_dir.join("stats");
-    match &bins {
+    let mut observers = match &bins {
         Some((daemon, plant)) => {
             std::thread::sleep(Duration::from_millis(150));
             link.poll()?;
@@ -310,6 +330,7 @@ pub fn execute(args: &RunArgs) -> Result<()> {
                     args.prefix
                 );
             }
+            let observers = start_observers()?;
             // The daemon writes its histograms here on exit.
             std::fs::create_dir_all(&stats_dir)
                 .with_context(|| format!("cannot create {}", stats_dir.display()))?;
@@ -331,6 +352,7 @@ pub fn execute(args: &RunArgs) -> Result<()> {
                 args.prefix,
                 run_dir.display()
             ));
+            observers
         }
         None => {
             link.wait_status(crate::status::STATUS_TIMEOUT).map_err(|e| {
@@ -339,7 +361,11 @@ pub fn execute(args: &RunArgs) -> Result<()> {
                     p = args.prefix
                 ))
             })?;
+            start_observers()?
         }
+    };
+    for line in observers.describe() {
+        progress.note(&line);
     }
     // Off the CPU the daemon's control thread takes by default (sim-plant's
     // `rt.process_cpus = "auto"` rule), now that the children have started with the
@@ -421,6 +447,7 @@ pub fn execute(args: &RunArgs) -> Result<()> {
         }
         stops.push(r);
     }
+    stops.extend(observers.stop(stop_timeout));
 
     let title = format!(
         "{} ({})",
@@ -470,7 +497,13 @@ pub fn execute(args: &RunArgs) -> Result<()> {
         files,
         daemon_summary,
     };
-    let v = summary::summary_json(&outcome);
+    let mut v = summary::summary_json(&outcome);
+    if let Some(r) = observers.recording_json() {
+        v["recording"] = r;
+    }
+    if let Some(port) = observers.view_port() {
+        v["view"] = serde_json::json!({ "port": port });
+    }
     let path = run_dir.join("summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(&v)? + "\n")
         .with_context(|| format!("cannot write {}", path.display()))?;
@@ -478,6 +511,14 @@ pub fn execute(args: &RunArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         print!("{}", summary::summary_text(&outcome, &v));
+        if let Some(r) = v.get("recording") {
+            println!(
+                "recording: {} ({} scene updates, lost {})",
+                run_dir.join(observers::RECORDING_FILE).display(),
+                r["scene_updates"],
+                r["lost"]
+            );
+        }
     }
     anyhow::ensure!(
         end != End::Interrupted,

@@ -91,6 +91,26 @@ fn quick_bench_reports_every_key() {
     for k in ["daemon_rss_mib", "daemon_rss_last_mib", "samples"] {
         keys.push(format!("memory.{k}"));
     }
+    for run in ["without", "with"] {
+        keys.push(format!("observers.{run}.ticks"));
+        for m in ["tick", "wake"] {
+            for p in ["p50", "p99", "p999"] {
+                keys.push(format!("observers.{run}.{m}_{p}_us"));
+            }
+        }
+        count(&v, &format!("observers.{run}.missed"));
+        count(&v, &format!("observers.{run}.missed_pct"));
+    }
+    for k in [
+        "tick_p99_with_vs_without",
+        "wake_p99_with_vs_without",
+        "recorded_messages",
+        "viewer_messages",
+        "viewer_rate_hz",
+    ] {
+        keys.push(format!("observers.{k}"));
+    }
+    count(&v, "observers.lost");
     for k in &keys {
         figure(&v, k);
     }
@@ -114,6 +134,7 @@ fn quick_bench_reports_every_key() {
         .map(|t| format!("bench{pid}{t}_"))
         .collect();
     prefixes.push(format!("bench_rate_{pid}_"));
+    prefixes.push(format!("bench_obs_{pid}_"));
     let leftovers: Vec<String> = std::fs::read_dir("/dev/shm")
         .map(|d| {
             d.filter_map(Result::ok)

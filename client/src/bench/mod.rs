@@ -10,6 +10,7 @@
 //! | `planner` | `ScenePlanner` observe + plan, 5/17/65 bodies, 40/200 points | (absolute) | [`planner`] |
 //! | `rate` | the real `pursuitd` + `sim-plant` at 1, 2, 5, 10 kHz: missed deadlines | (absolute; `max_hz` within 0.1 %) | [`rate`] |
 //! | `memory` | the daemon's resident set during the 1 kHz `rate` run | (absolute) | [`memory`] |
+//! | `observers` | the daemon at 1 kHz with `pursuit record`, `pursuit view` and a subscribed client | the same run without them | [`observers`] |
 //!
 //! ## JSON (`--json`): one object
 //! ```text
@@ -26,6 +27,10 @@
 //!   "rate":    { "hz_1000": {"ticks", "missed", "missed_pct"}, "hz_2000", "hz_5000", "hz_10000",
 //!                "max_hz" },
 //!   "memory":  { "daemon_rss_mib": max of the samples, "daemon_rss_last_mib", "samples": count },
+//!   "observers": { "without": {"ticks", "missed", "missed_pct", "tick_p50_us", "tick_p99_us",
+//!                "tick_p999_us", "wake_p50_us", "wake_p99_us", "wake_p999_us"}, "with": {..},
+//!                "tick_p99_with_vs_without", "wake_p99_with_vs_without", "recorded_messages",
+//!                "lost", "viewer_messages", "viewer_rate_hz" },
 //!   "meta":    { "quick", "pid", "tick": {"ticks", "vs_naive_basis"}, "wake": {"rate_hz", "seconds_each",
 //!                "samples": {"ours", "floor"}, "missed": {"ours", "floor"}, "rt"},
 //!                "ipc": {"rate_hz", "seconds_each", "samples": {transport: n}, "lost": {transport: n},
@@ -36,7 +41,8 @@
 //! ```
 //! Every figure outside `meta` is a finite positive number (ratios are `ours / other`:
 //! lower is better), except the `rate` counts `missed`, `missed_pct` and `max_hz`,
-//! which are legitimately 0 (no deadline missed; no rate within 0.1 %). `meta` holds
+//! which are legitimately 0 (no deadline missed; no rate within 0.1 %), and the
+//! `observers` counts `missed`, `missed_pct` and `lost`. `meta` holds
 //! counts (which may be 0) and descriptions.
 
 pub mod figure;
@@ -44,6 +50,7 @@ pub mod ipc;
 pub mod link;
 pub mod memory;
 pub mod naive;
+pub mod observers;
 pub mod peer;
 pub mod planner;
 pub mod rate;
@@ -90,6 +97,8 @@ pub struct Plan {
     pub planner_updates: usize,
     /// Rate: time of each rate's daemon run.
     pub rate_each: Duration,
+    /// Observers: time of each of the two daemon runs.
+    pub observers_each: Duration,
 }
 
 impl Plan {
@@ -102,6 +111,7 @@ impl Plan {
             ipc_each: Duration::from_secs(2),
             planner_updates: 40,
             rate_each: Duration::from_secs(2),
+            observers_each: Duration::from_secs(3),
         }
     }
 
@@ -114,6 +124,7 @@ impl Plan {
             ipc_each: Duration::from_secs(10),
             planner_updates: 400,
             rate_each: Duration::from_secs(5),
+            observers_each: Duration::from_secs(10),
         }
     }
 }
@@ -133,6 +144,8 @@ pub struct BenchReport {
     pub planner: Vec<planner::PlannerCase>,
     /// The daemon at each rate, and its resident set.
     pub rate: rate::RateResult,
+    /// The daemon with and without observers.
+    pub observers: observers::ObserversResult,
     /// Figures written.
     pub figures: Vec<PathBuf>,
 }
@@ -144,6 +157,7 @@ pub fn run(plan: Plan, exe: &Path, out: Option<&Path>) -> Result<BenchReport> {
     let wake = wake::run(plan.wake_each).context("wake section")?;
     let ipc = ipc::run(plan.ipc_each, exe).context("ipc section")?;
     let rate = rate::run(plan.rate_each, out).context("rate section")?;
+    let observers = observers::run(plan.observers_each, out).context("observers section")?;
     let mut report = BenchReport {
         plan,
         tick,
@@ -151,6 +165,7 @@ pub fn run(plan: Plan, exe: &Path, out: Option<&Path>) -> Result<BenchReport> {
         ipc,
         planner,
         rate,
+        observers,
         figures: Vec::new(),
     };
     if let Some(dir) = out {
@@ -294,6 +309,7 @@ impl BenchReport {
             "ipc": ipc,
             "planner": planner,
             "rate": rate,
+            "observers": self.observers.json(),
             "memory": {
                 "daemon_rss_mib": mem.max_mib(),
                 "daemon_rss_last_mib": mem.last_mib(),
@@ -431,6 +447,7 @@ impl BenchReport {
             mem.last_mib(),
             mem.samples_mib.len()
         );
+        s.push_str(&self.observers.rows());
         for f in &self.figures {
             let _ = writeln!(s, "figure: {}", f.display());
         }

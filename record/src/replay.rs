@@ -205,6 +205,7 @@ pub fn check(path: &Path, only: &[Topic]) -> Result<Checked, ReplayError> {
     let mut skipped: Vec<String> = Vec::new();
     let mut span: Option<(u64, u64)> = None;
     let mut recorded_prefix = None;
+    let mut present: Vec<&'static str> = Vec::new();
     let wanted = |t: Topic| only.is_empty() || only.contains(&t);
     let end = reader::read::<ReplayError>(path, |at, item| {
         match item {
@@ -225,6 +226,9 @@ pub fn check(path: &Path, only: &[Topic]) -> Result<Checked, ReplayError> {
             } => {
                 if declared.contains_key(&id) {
                     return Ok(()); // repeated in the summary section
+                }
+                if let Some(t) = schema::topic_of(topic) {
+                    present.push(t.suffix());
                 }
                 let service = schema::topic_of(topic).filter(|t| wanted(*t));
                 match service {
@@ -294,18 +298,13 @@ pub fn check(path: &Path, only: &[Topic]) -> Result<Checked, ReplayError> {
     })?;
     for t in only {
         if !channels.values().any(|c| c.topic == *t) {
-            let has: Vec<String> = declared
-                .values()
-                .flatten()
-                .map(|t| t.suffix().to_owned())
-                .collect();
             return Err(ReplayError::NotRecorded {
                 path: path.to_path_buf(),
                 topic: schema::mcap_topic(*t),
-                has: if has.is_empty() {
+                has: if present.is_empty() {
                     "none".to_owned()
                 } else {
-                    has.join(", ")
+                    present.join(", ")
                 },
             });
         }

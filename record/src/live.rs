@@ -6,9 +6,9 @@
 //! observation, ground truth and status (latest-value subscribers: it needs no
 //! history), logs one `foxglove.SceneUpdate` on [`SCENE_TOPIC`] (advertised with
 //! channel metadata `rate_hz`) and one errors object on [`ERRORS_TOPIC`] per new
-//! observation or ground truth. The SDK encodes and sends only to subscribed clients;
-//! with none connected a draw costs microseconds. The server's tokio threads are
-//! created after the caller pinned the process, so they stay off the control CPU too.
+//! observation or ground truth. The SDK sends only to subscribed clients. The
+//! server's tokio threads are created after the caller pinned the process, so they
+//! stay off the control CPU too.
 
 use std::collections::BTreeMap;
 use std::sync::Arc;

@@ -447,7 +447,7 @@ pub fn execute(args: &RunArgs) -> Result<()> {
         }
         stops.push(r);
     }
-    stops.extend(observers.stop(stop_timeout));
+    let observer_stops = observers.stop(stop_timeout);
 
     let title = format!(
         "{} ({})",
@@ -504,6 +504,9 @@ pub fn execute(args: &RunArgs) -> Result<()> {
     if let Some(port) = observers.view_port() {
         v["view"] = serde_json::json!({ "port": port });
     }
+    if !observer_stops.is_empty() {
+        v["observer_stops"] = observer_stops.iter().map(summary::stop_json).collect();
+    }
     let path = run_dir.join("summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(&v)? + "\n")
         .with_context(|| format!("cannot write {}", path.display()))?;
@@ -511,6 +514,9 @@ pub fn execute(args: &RunArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         print!("{}", summary::summary_text(&outcome, &v));
+        for r in &observer_stops {
+            println!("{}", r.describe());
+        }
         if let Some(r) = v.get("recording") {
             println!(
                 "recording: {} ({} scene updates, lost {})",

@@ -82,6 +82,14 @@ fn round(x: f64, d: i32) -> f64 {
     (x * k).round() / k
 }
 
+/// How one child ended, as `summary.json` lists it.
+pub fn stop_json(r: &StopReport) -> Value {
+    json!({
+        "name": r.name, "pid": r.pid, "how": r.how.name(),
+        "took_s": round(r.took_s, 3), "exit_code": r.code, "signal": r.signal,
+    })
+}
+
 /// The `summary.json` object (also what `pursuit run --json` prints).
 pub fn summary_json(o: &Outcome) -> Value {
     let s = o.status.as_ref();
@@ -90,16 +98,7 @@ pub fn summary_json(o: &Outcome) -> Value {
     let arm_known = e.is_some_and(|e| e.flags & EVAL_ARM_KNOWN != 0);
     let ticks = s.map_or(0, |s| s.ticks);
     let missed = s.map_or(0, |s| s.missed_deadlines);
-    let stops: Vec<Value> = o
-        .stops
-        .iter()
-        .map(|r| {
-            json!({
-                "name": r.name, "pid": r.pid, "how": r.how.name(),
-                "took_s": round(r.took_s, 3), "exit_code": r.code, "signal": r.signal,
-            })
-        })
-        .collect();
+    let stops: Vec<Value> = o.stops.iter().map(stop_json).collect();
     json!({
         "scenario": o.scenario,
         "grasped": e.is_some_and(|e| e.flags & EVAL_GRASPED != 0),

@@ -44,6 +44,19 @@ pub fn arm_of(scenario: &str) -> Result<ArmModel> {
     ArmModel::new(&s.arm.lengths_mm).with_context(|| format!("scenario {}: arm.lengths_mm", s.name))
 }
 
+/// After this process dropped its nodes: when no other node uses the prefix, removes
+/// the prefix's last files from `/dev/shm` (iceoryx2's global management segment), as
+/// the daemon and the plant do on exit; an observer is often the last to go. A
+/// failure is only a note.
+pub fn tidy(config: &Config, names: &ServiceNames) {
+    if let Err(e) = pursuitd::cleanup::exit_cleanup(config, names) {
+        eprintln!(
+            "pursuit: note: could not remove the shared memory of prefix {}: {e}",
+            names.prefix()
+        );
+    }
+}
+
 /// A flag set by Ctrl-C (SIGINT) and SIGTERM.
 pub fn stop_flag() -> Result<Arc<AtomicBool>> {
     let stop = Arc::new(AtomicBool::new(false));

@@ -131,7 +131,9 @@ pub fn execute(args: &RecordArgs) -> Result<()> {
         },
         |p| eprintln!("pursuit record: {}", line(p)),
     )
-    .with_context(|| format!("recording prefix {} into {}", args.prefix, out.display()))?;
+    .with_context(|| format!("recording prefix {} into {}", args.prefix, out.display()));
+    super::tidy(&config, &names);
+    let done = done?;
     let bytes = std::fs::metadata(&out).map_or(0, |m| m.len());
     eprintln!(
         "pursuit record: wrote {} ({:.2} MB): {}",

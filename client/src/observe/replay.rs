@@ -94,7 +94,9 @@ pub fn execute(args: &ReplayArgs) -> Result<()> {
     let total = checked.messages();
     let played = play(&checked, &names, &config, args.speed, &stop, |sent| {
         eprintln!("pursuit replay: {sent} / {total} messages");
-    })?;
+    });
+    super::tidy(&config, &names);
+    let played = played?;
     eprintln!(
         "pursuit replay: sent {} messages in {:.2} s ({} more than 5 ms late, max {:.2} ms late){}",
         played.sent.values().sum::<u64>(),

@@ -51,7 +51,9 @@ pub fn execute(args: &ViewArgs) -> Result<()> {
             args.prefix, args.host
         );
     })
-    .with_context(|| format!("pursuit view on prefix {}", args.prefix))?;
+    .with_context(|| format!("pursuit view on prefix {}", args.prefix));
+    super::tidy(&config, &names);
+    let done = done?;
     eprintln!(
         "pursuit view: stopped after {:.1} s: {} scene updates ({} with a client subscribed), {} errors messages",
         done.elapsed_s, done.scenes, done.scenes_with_clients, done.errors

@@ -1,6 +1,6 @@
 //! The `pursuit` command's library: everything the binary does, callable from tests.
 //!
-//! Three products, each readable alone, and what they share:
+//! Four products, each readable alone, and what they share:
 //!
 //! | module | what |
 //! |---|---|
@@ -16,6 +16,7 @@
 pub mod children;
 pub mod link;
 pub mod measurement;
+pub mod observe;
 pub mod operations;
 pub mod plot;
 pub mod reproduction;

@@ -3,6 +3,7 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use pursuit_client::measurement;
+use pursuit_client::observe;
 use pursuit_client::operations::{check_plant, run, status, stop};
 use pursuit_client::reproduction::{self, predict};
 use pursuit_client::score::{simulate, suite};
@@ -53,6 +54,12 @@ enum Command {
     Bench(measurement::BenchArgs),
     /// Check the plant attached to a prefix against docs/interface.md, clause by clause (no daemon may run).
     CheckPlant(check_plant::CheckPlantArgs),
+    /// Record every service of a prefix into an MCAP file (Foxglove-readable), until Ctrl-C.
+    Record(observe::record::RecordArgs),
+    /// Serve the 3D scene and the errors live to the Foxglove app (WebSocket), until Ctrl-C.
+    View(observe::view::ViewArgs),
+    /// Republish a recording's channels on their services with the recorded timing, restamped.
+    Replay(observe::replay::ReplayArgs),
     /// The echo peer of `pursuit bench` (started by it).
     #[command(hide = true)]
     BenchPeer(measurement::peer::PeerArgs),
@@ -103,5 +110,8 @@ fn run(cli: Cli) -> Result<()> {
         Command::Bench(args) => measurement::execute(&args),
         Command::CheckPlant(args) => check_plant::execute(&args),
         Command::BenchPeer(args) => measurement::peer::execute(&args),
+        Command::Record(args) => observe::record::execute(&args),
+        Command::View(args) => observe::view::execute(&args),
+        Command::Replay(args) => observe::replay::execute(&args),
     }
 }

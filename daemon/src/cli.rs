@@ -33,6 +33,10 @@ pub struct Args {
     /// Stop after this many seconds [default: run until stopped].
     #[arg(long, value_name = "S")]
     pub duration: Option<f64>,
+    /// Override a scenario key by its dotted path (`planner.replan=false`), parsed as
+    /// TOML and validated like the file; repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
 }
 
 impl Args {

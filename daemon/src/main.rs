@@ -73,7 +73,7 @@ fn run() -> anyhow::Result<()> {
     let args = Args::parse();
     let settings = load_settings(args.config.as_deref(), &args.overrides())?;
     let duration = args.duration()?;
-    let scenario = load_scenario(&args.scenario, &[])?;
+    let scenario = load_scenario(&args.scenario, &scenario_overrides(&args.set)?)?;
     let algorithm = Algorithm::from_scenario(&scenario, 1.0 / settings.rate_hz)?;
     let shared = Arc::new(Shared::default());
     let on_signal = shared.clone();
@@ -96,4 +96,13 @@ fn run() -> anyhow::Result<()> {
         tracing::info!("wrote {}", f.display());
     }
     Ok(())
+}
+
+/// `--set KEY=VALUE` arguments as scenario overrides.
+fn scenario_overrides(
+    args: &[String],
+) -> Result<Vec<pursuit_core::scenario::Override>, pursuit_core::scenario::OverrideError> {
+    args.iter()
+        .map(|a| pursuit_core::scenario::Override::parse(a))
+        .collect()
 }

@@ -34,6 +34,10 @@ struct Args {
     /// Exit after this many seconds.
     #[arg(long, value_name = "S")]
     duration: Option<f64>,
+    /// Override a scenario key by its dotted path (`sensor.noise_mm=1.0`), parsed as
+    /// TOML and validated like the file; repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
 }
 
 fn main() -> std::process::ExitCode {
@@ -65,7 +69,12 @@ fn run() -> Result<()> {
         Some(s) if s.is_finite() && s > 0.0 && s <= 1.0e6 => Some(Duration::from_secs_f64(s)),
         Some(s) => bail!("--duration {s}: must be a number of seconds in (0, 1e6]"),
     };
-    let scenario = sim_plant::scenario::load(&args.scenario, &[])?;
+    let overrides = args
+        .set
+        .iter()
+        .map(|a| pursuit_core::scenario::Override::parse(a))
+        .collect::<Result<Vec<_>, _>>()?;
+    let scenario = sim_plant::scenario::load(&args.scenario, &overrides)?;
     match &file {
         Some(f) => tracing::info!("config {}", f.display()),
         None => tracing::info!("config: defaults (no {})", sim_plant::config::DEFAULT_PATH),

@@ -11,6 +11,7 @@
 //! | `rate` | the real `pursuitd` + `sim-plant` at 1, 2, 5, 10 kHz: missed deadlines | (absolute; `max_hz` within 0.1 %) | [`rate`] |
 //! | `memory` | the daemon's resident set during the 1 kHz `rate` run | (absolute) | [`memory`] |
 //! | `suite` | `pursuit suite` over 20 (quick) or 100 scenes: scenes per second | (absolute; 100 scenes in < 60 s) | [`suite`] |
+//! | `observers` | the daemon at 1 kHz with `pursuit record`, `pursuit view` and a subscribed client | the same run without them | [`observers`] |
 //!
 //! ## JSON (`--json`): one object
 //! ```text
@@ -29,6 +30,10 @@
 //!                "max_hz" },
 //!   "memory":  { "daemon_rss_mib": max of the samples, "daemon_rss_last_mib", "samples": count },
 //!   "suite":   { "scenes", "jobs", "elapsed_s", "scenes_per_s" },
+//!   "observers": { "without": {"ticks", "missed", "missed_pct", "tick_p50_us", "tick_p99_us",
+//!                "tick_p999_us", "wake_p50_us", "wake_p99_us", "wake_p999_us"}, "with": {..},
+//!                "tick_p99_with_vs_without", "wake_p99_with_vs_without", "recorded_messages",
+//!                "lost", "viewer_messages", "viewer_rate_hz" },
 //!   "meta":    { "quick", "pid", "tick": {"ticks", "vs_naive_basis"}, "wake": {"rate_hz", "seconds_each",
 //!                "samples": {"ours", "floor"}, "missed": {"ours", "floor"}, "rt"},
 //!                "ipc": {"rate_hz", "seconds_each", "samples": {transport: n}, "lost": {transport: n},
@@ -39,7 +44,8 @@
 //! ```
 //! Every figure outside `meta` is a finite positive number (ratios are `ours / other`:
 //! lower is better), except the `rate` counts `missed`, `missed_pct` and `max_hz`,
-//! which are legitimately 0 (no deadline missed; no rate within 0.1 %). `meta` holds
+//! which are legitimately 0 (no deadline missed; no rate within 0.1 %), and the
+//! `observers` counts `missed`, `missed_pct` and `lost`. `meta` holds
 //! counts (which may be 0) and descriptions.
 
 pub mod figure;
@@ -47,6 +53,7 @@ pub mod ipc;
 pub mod link;
 pub mod memory;
 pub mod naive;
+pub mod observers;
 pub mod peer;
 pub mod planner;
 pub mod rate;
@@ -96,6 +103,8 @@ pub struct Plan {
     pub rate_each: Duration,
     /// Suite: scenes run.
     pub suite_scenes: u64,
+    /// Observers: time of each of the two daemon runs.
+    pub observers_each: Duration,
 }
 
 impl Plan {
@@ -109,6 +118,7 @@ impl Plan {
             planner_updates: 40,
             rate_each: Duration::from_secs(2),
             suite_scenes: 20,
+            observers_each: Duration::from_secs(3),
         }
     }
 
@@ -122,6 +132,7 @@ impl Plan {
             planner_updates: 400,
             rate_each: Duration::from_secs(5),
             suite_scenes: 100,
+            observers_each: Duration::from_secs(10),
         }
     }
 }
@@ -143,6 +154,8 @@ pub struct BenchReport {
     pub rate: rate::RateResult,
     /// The suite's speed.
     pub suite: suite::SuiteSpeed,
+    /// The daemon with and without observers.
+    pub observers: observers::ObserversResult,
     /// Figures written.
     pub figures: Vec<PathBuf>,
 }
@@ -155,6 +168,7 @@ pub fn run(plan: Plan, exe: &Path, out: Option<&Path>) -> Result<BenchReport> {
     let ipc = ipc::run(plan.ipc_each, exe).context("ipc section")?;
     let rate = rate::run(plan.rate_each, out).context("rate section")?;
     let suite = suite::run(plan.suite_scenes).context("suite section")?;
+    let observers = observers::run(plan.observers_each, out).context("observers section")?;
     let mut report = BenchReport {
         plan,
         tick,
@@ -163,6 +177,7 @@ pub fn run(plan: Plan, exe: &Path, out: Option<&Path>) -> Result<BenchReport> {
         planner,
         rate,
         suite,
+        observers,
         figures: Vec::new(),
     };
     if let Some(dir) = out {
@@ -312,6 +327,7 @@ impl BenchReport {
                 "elapsed_s": self.suite.elapsed_s,
                 "scenes_per_s": self.suite.scenes_per_s(),
             },
+            "observers": self.observers.json(),
             "memory": {
                 "daemon_rss_mib": mem.max_mib(),
                 "daemon_rss_last_mib": mem.last_mib(),
@@ -458,6 +474,7 @@ impl BenchReport {
             self.suite.jobs,
             self.suite.scenes_per_s()
         );
+        s.push_str(&self.observers.rows());
         for f in &self.figures {
             let _ = writeln!(s, "figure: {}", f.display());
         }

@@ -9,9 +9,11 @@
 //! | `path.svg`, `errors.svg`, `latency.svg` | figures |
 //! | `pursuitd.log`, `sim-plant.log` | the children's stdout and stderr |
 //! | `stats/` | the daemon's histogram files (its `--stats-dir`) |
+//! | `run.mcap`, `record.log` | every message of the run, for Foxglove and `pursuit replay` (not with `--no-record`; [`observers`]) |
 
 pub mod dir;
 pub mod figures;
+pub mod observers;
 pub mod progress;
 pub mod record;
 pub mod summary;
@@ -85,6 +87,19 @@ pub struct RunArgs {
     /// How long each child may take to exit after SIGINT before SIGKILL, s.
     #[arg(long, value_name = "S", default_value_t = 5.0)]
     pub stop_timeout: f64,
+    /// Override a scenario key by its dotted path (`planner.prediction=false`), for
+    /// both processes; parsed as TOML and validated like the file; repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Do not record the run into `run.mcap` (`pursuit record`).
+    #[arg(long)]
+    pub no_record: bool,
+    /// Serve the 3D scene live to the Foxglove app during the run (`pursuit view`).
+    #[arg(long)]
+    pub view: bool,
+    /// Port of `--view`.
+    #[arg(long, value_name = "PORT", default_value_t = pursuit_record::live::DEFAULT_PORT)]
+    pub view_port: u16,
 }
 
 fn seconds(name: &str, v: f64) -> Result<Duration> {
@@ -254,7 +269,10 @@ struct Plan {
 impl Plan {
     /// Checks the arguments, finds the binaries, creates the run directory.
     fn new(args: &RunArgs) -> Result<Self> {
-        let scenario = scenarios::load(&args.scenario, &[])?;
+        // Checked here, before anything starts; the children get the same overrides.
+        let overrides = scenarios::parse_overrides(&args.set)?;
+        let scenario = scenarios::load(&args.scenario, &overrides)?;
+        scenarios::warn(&scenario);
         let duration_s = args.duration.unwrap_or(scenario.duration_s);
         seconds("--duration", duration_s)?;
         anyhow::ensure!(
@@ -291,14 +309,26 @@ impl Plan {
     }
 }
 
+/// The observers of a run (`pursuit record` into `run.mcap`, `pursuit view`).
+fn start_observers(args: &RunArgs, plan: &Plan) -> Result<observers::Observers> {
+    observers::Observers::start(
+        &args.prefix,
+        &scenario_arg(&args.scenario),
+        &plan.run_dir,
+        !args.no_record,
+        args.view.then_some(args.view_port),
+    )
+}
+
 /// Starts `pursuitd` and `sim-plant` under the prefix, or (`--attach`) waits for the
-/// running daemon's status; returns the children started.
+/// running daemon's status; returns the children started and the observers (started
+/// before the children, so the recording holds the run from its first message).
 fn start_or_attach(
     args: &RunArgs,
     plan: &Plan,
     link: &mut Link,
     progress: &mut Progress,
-) -> Result<Vec<Child>> {
+) -> Result<(Vec<Child>, observers::Observers)> {
     let Some((daemon, plant)) = &plan.bins else {
         link.wait_status(STATUS_TIMEOUT).map_err(|e| {
             e.context(format!(
@@ -306,7 +336,7 @@ fn start_or_attach(
                 p = args.prefix
             ))
         })?;
-        return Ok(Vec::new());
+        return Ok((Vec::new(), start_observers(args, plan)?));
     };
     std::thread::sleep(RUNNING_DAEMON_WAIT);
     link.poll()?;
@@ -318,16 +348,23 @@ fn start_or_attach(
             args.prefix
         );
     }
+    let observers = start_observers(args, plan)?;
     // The daemon writes its histograms here on exit.
     std::fs::create_dir_all(&plan.stats_dir)
         .with_context(|| format!("cannot create {}", plan.stats_dir.display()))?;
-    let (da, pa) = child_args(
+    let (mut da, mut pa) = child_args(
         &args.prefix,
         &scenario_arg(&args.scenario),
         args.rate,
         &plan.stats_dir,
         plan.duration_s,
     );
+    for kv in &args.set {
+        for a in [&mut da, &mut pa] {
+            a.push("--set".into());
+            a.push(kv.clone());
+        }
+    }
     let kids = vec![
         Child::spawn(daemon, &da, &plan.run_dir.join("pursuitd.log"))?,
         Child::spawn(plant, &pa, &plan.run_dir.join("sim-plant.log"))?,
@@ -341,7 +378,7 @@ fn start_or_attach(
         args.prefix,
         plan.run_dir.display()
     ));
-    Ok(kids)
+    Ok((kids, observers))
 }
 
 /// The last status and ground truth of a run, and where it ended.
@@ -475,7 +512,10 @@ pub fn execute(args: &RunArgs) -> Result<()> {
     let mut link = Link::open(&args.prefix, "pursuit-run", true)?;
     let (iceoryx2, names) = (link.config().clone(), link.names().clone());
     let mut progress = Progress::new(true);
-    let mut kids = start_or_attach(args, &plan, &mut link, &mut progress)?;
+    let (mut kids, mut observers) = start_or_attach(args, &plan, &mut link, &mut progress)?;
+    for line in observers.describe() {
+        progress.note(&line);
+    }
     // Off the CPU the daemon's control thread takes by default (sim-plant's
     // `rt.process_cpus = "auto"` rule), now that the children have started with the
     // full set: recording and drawing here must not cool that CPU's caches.
@@ -503,6 +543,7 @@ pub fn execute(args: &RunArgs) -> Result<()> {
                 .filter_map(|k| k.stop(plan.stop_timeout).ok())
                 .map(|r| r.describe())
                 .collect();
+            let _ = observers.stop(plan.stop_timeout);
             drop(link);
             tidy(&iceoryx2, &names, &mut progress);
             if stops.is_empty() {
@@ -515,6 +556,7 @@ pub fn execute(args: &RunArgs) -> Result<()> {
     let last = finale(&mut link, &mut rec, &mut progress, elapsed_s)?;
     drop(link);
     let stops = stop_children(&mut kids, plan.stop_timeout, &mut progress)?;
+    let observer_stops = observers.stop(plan.stop_timeout);
     tidy(&iceoryx2, &names, &mut progress);
     let files = write_records(&plan, args, &rec, last.status.as_ref())?;
     // The daemon's own summary (its final histograms), quoted beside ours as it
@@ -542,7 +584,16 @@ pub fn execute(args: &RunArgs) -> Result<()> {
         files,
         daemon_summary,
     };
-    let v = summary::summary_json(&outcome);
+    let mut v = summary::summary_json(&outcome);
+    if let Some(r) = observers.recording_json() {
+        v["recording"] = r;
+    }
+    if let Some(port) = observers.view_port() {
+        v["view"] = serde_json::json!({ "port": port });
+    }
+    if !observer_stops.is_empty() {
+        v["observer_stops"] = observer_stops.iter().map(summary::stop_json).collect();
+    }
     let path = plan.run_dir.join("summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(&v)? + "\n")
         .with_context(|| format!("cannot write {}", path.display()))?;
@@ -550,6 +601,17 @@ pub fn execute(args: &RunArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         print!("{}", summary::summary_text(&outcome, &v));
+        for r in &observer_stops {
+            println!("{}", r.describe());
+        }
+        if let Some(r) = v.get("recording") {
+            println!(
+                "recording: {} ({} scene updates, lost {})",
+                plan.run_dir.join(observers::RECORDING_FILE).display(),
+                r["scene_updates"],
+                r["lost"]
+            );
+        }
     }
     anyhow::ensure!(
         end != End::Interrupted,

@@ -148,7 +148,7 @@ fn scenario_in_range(s: &Scenario) {
     }
     within("arm.max_velocity_rad_s", a.max_velocity_rad_s, 1e-3, 100.0);
     assert!(
-        s.obstacles.len() <= 64,
+        s.obstacles.len() <= pursuit_core::MAX_OBSTACLES,
         "accepted {} obstacles",
         s.obstacles.len()
     );

@@ -90,7 +90,8 @@ fn main() -> anyhow::Result<()> {
         let mut cfg = s.sim_config(0.001)?;
         // The arm stands still while observing (6 s): no obstacle may run into it.
         let still = cfg.true_arm.frames(&cfg.initial);
-        let mut buf = [pursuit_core::Obstacle::still(pursuit_core::Point::zeros(), 0.0); 64];
+        let mut buf = [pursuit_core::Obstacle::still(pursuit_core::Point::zeros(), 0.0);
+            pursuit_core::MAX_OBSTACLES];
         let clear_while_still = (0..=60).all(|k| {
             let n = cfg.scene.obstacles_at(k as f64 * 0.1, &mut buf);
             sim::clearance(&still, &buf[..n]) > 40.0
@@ -158,7 +159,8 @@ fn first_touches(cfg: &sim::SimConfig, r: &sim::SimResult) -> Vec<String> {
         return Vec::new();
     };
     let f = cfg.true_arm.frames(&sm.q);
-    let mut buf = [pursuit_core::Obstacle::still(pursuit_core::Point::zeros(), 0.0); 64];
+    let mut buf = [pursuit_core::Obstacle::still(pursuit_core::Point::zeros(), 0.0);
+        pursuit_core::MAX_OBSTACLES];
     let n = cfg.scene.obstacles_at(sm.t, &mut buf);
     let mut out = Vec::new();
     for k in 1..=f.links() {

@@ -53,16 +53,25 @@ pub struct Fresh {
     pub joints: bool,
 }
 
-/// The client's ports under one prefix.
+/// The node and its ports (dropped before the last-one-out clean-up).
 #[derive(Debug)]
-pub struct Link {
-    names: ServiceNames,
-    config: iceoryx2::prelude::Config,
-    node: Node<ipc::Service>,
+struct Ports {
+    // Ports before the node: fields drop in order.
     status_sub: LatestSubscriber<ipc::Service, DaemonStatus>,
     truth_sub: LatestSubscriber<ipc::Service, GroundTruth>,
     joints_sub: Option<LatestSubscriber<ipc::Service, JointState>>,
     control_pub: Option<LatestPublisher<ipc::Service, ControlRequest>>,
+    node: Node<ipc::Service>,
+}
+
+/// The client's ports under one prefix. On drop it closes them and applies the
+/// last-one-out policy (`pursuit_interface::cleanup`): a `pursuit status` or `stop`
+/// with no daemon running leaves no file in /dev/shm.
+#[derive(Debug)]
+pub struct Link {
+    names: ServiceNames,
+    config: iceoryx2::prelude::Config,
+    ports: Option<Ports>,
     control_sequence: u64,
     params: ValidationParams,
     /// The newest valid status.
@@ -93,11 +102,13 @@ impl Link {
         Ok(Self {
             names,
             config,
-            node,
-            status_sub,
-            truth_sub,
-            joints_sub,
-            control_pub: None,
+            ports: Some(Ports {
+                status_sub,
+                truth_sub,
+                joints_sub,
+                control_pub: None,
+                node,
+            }),
             control_sequence: 0,
             params: ValidationParams::default(),
             status: None,
@@ -105,6 +116,12 @@ impl Link {
             joints: None,
             last_refusal: None,
         })
+    }
+
+    fn ports(&mut self) -> &mut Ports {
+        self.ports
+            .as_mut()
+            .expect("the ports live until the link drops")
     }
 
     /// The service names.
@@ -127,7 +144,16 @@ impl Link {
     pub fn poll(&mut self) -> Result<Fresh> {
         let mut fresh = Fresh::default();
         let now = monotonic_ns();
-        if let Some(r) = self.status_sub.latest()? {
+        let ports = self.ports();
+        let (status, truth, joints) = (
+            ports.status_sub.latest()?,
+            ports.truth_sub.latest()?,
+            match &ports.joints_sub {
+                Some(sub) => sub.latest()?,
+                None => None,
+            },
+        );
+        if let Some(r) = status {
             match r.message.validate(now, &self.params) {
                 Ok(m) => {
                     self.status = Some(Seen {
@@ -139,7 +165,7 @@ impl Link {
                 Err(e) => self.last_refusal = Some(format!("status refused: {e}")),
             }
         }
-        if let Some(r) = self.truth_sub.latest()? {
+        if let Some(r) = truth {
             match r.message.validate(now, &self.params) {
                 Ok(m) => {
                     self.truth = Some(Seen {
@@ -151,9 +177,7 @@ impl Link {
                 Err(e) => self.last_refusal = Some(format!("ground truth refused: {e}")),
             }
         }
-        if let Some(sub) = &self.joints_sub
-            && let Some(r) = sub.latest()?
-        {
+        if let Some(r) = joints {
             match r.message.validate(now, &self.params, None) {
                 Ok(m) => {
                     self.joints = Some(Seen {
@@ -198,19 +222,28 @@ impl Link {
     /// Sends `command` on the control service (publisher created on first use);
     /// returns the number of subscribers (daemons) reached.
     pub fn send_control(&mut self, command: ControlCommand) -> Result<usize> {
-        if self.control_pub.is_none() {
-            self.control_pub = Some(publisher(&self.node, &self.names)?);
-        }
         self.control_sequence += 1;
         let request = ControlRequest::new(
             Header::new(std::process::id(), self.control_sequence, monotonic_ns()),
             command,
         );
-        let publ = self
+        let names = self.names.clone();
+        let ports = self.ports();
+        if ports.control_pub.is_none() {
+            ports.control_pub = Some(publisher(&ports.node, &names)?);
+        }
+        let publ = ports
             .control_pub
             .as_ref()
             .expect("the control publisher was created above");
         Ok(publ.send(&request)?)
+    }
+}
+
+impl Drop for Link {
+    fn drop(&mut self) {
+        drop(self.ports.take());
+        let _ = pursuit_interface::cleanup::last_one_out(&self.config, &self.names);
     }
 }
 

@@ -73,7 +73,7 @@ fn quick_bench_reports_every_key() {
     let v: Value = serde_json::from_slice(&out.stdout).expect("one JSON object on stdout");
 
     let mut keys = Vec::new();
-    for n in ["obstacles_4", "obstacles_16", "obstacles_64", "naive_4"] {
+    for n in ["obstacles_4", "obstacles_16", "obstacles_32", "naive_4"] {
         for p in ["p50_ns", "p99_ns"] {
             keys.push(format!("tick.{n}.{p}"));
         }
@@ -136,7 +136,7 @@ fn quick_bench_reports_every_key() {
         in_order(&v, &format!("ipc.{n}"), &four);
         samples(&v, &format!("meta.ipc.samples.{n}"));
     }
-    for n in ["obstacles_4", "obstacles_16", "obstacles_64", "naive_4"] {
+    for n in ["obstacles_4", "obstacles_16", "obstacles_32", "naive_4"] {
         in_order(&v, &format!("tick.{n}"), &["p50_ns", "p99_ns"]);
     }
     samples(&v, "meta.tick.ticks");

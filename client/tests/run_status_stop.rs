@@ -33,6 +33,12 @@ fn status_without_a_daemon_fails_naming_the_service() {
         )),
         "{err}"
     );
+    // Issue 12 (6): it left the prefix's `…global_mgmt` file behind.
+    assert_eq!(
+        pursuit_interface::transport::shm_files(&p.names),
+        Vec::<String>::new(),
+        "no file of the prefix left in /dev/shm"
+    );
 }
 
 #[test]
@@ -133,6 +139,59 @@ fn stop_without_a_daemon_fails() {
     let err = stderr(&out);
     assert!(err.contains("nothing to stop"), "{err}");
     assert!(err.contains(&format!("{}/status", p.name)), "{err}");
+    // Issue 12 (6): it left the prefix's `…global_mgmt` file behind.
+    assert_eq!(
+        pursuit_interface::transport::shm_files(&p.names),
+        Vec::<String>::new(),
+        "no file of the prefix left in /dev/shm"
+    );
+}
+
+/// Issue 12 (6): `pursuit run --rate 1e9` started pursuitd and sim-plant, and only
+/// the daemon refused the rate. Now the rate is checked against the daemon's range
+/// first, and nothing starts; `--rate -5` (with a space) gets the same range error,
+/// not clap's "unexpected argument".
+#[test]
+fn run_refuses_a_rate_out_of_range_before_starting_anything() {
+    let p = Prefix::new();
+    let bins = temp_dir("rate-bins");
+    let daemon = fake_child(&bins, "pursuitd", false);
+    let _plant = fake_child(&bins, "sim-plant", false);
+    let out_dir = temp_dir("rate-out");
+    for rate in ["1e9", "-5"] {
+        let out = pursuit_env(
+            &[
+                "run",
+                "--prefix",
+                &p.name,
+                "--rate",
+                rate,
+                "--out",
+                out_dir.to_str().expect("utf-8"),
+            ],
+            &[("PURSUIT_BIN_DIR", &bins)],
+        );
+        assert!(!out.status.success(), "ran at {rate} Hz");
+        let err = stderr(&out);
+        assert!(!err.contains("unexpected argument"), "{err}");
+        assert!(err.contains("--rate"), "names the flag: {err}");
+        assert!(
+            err.contains("outside 100..=10000 Hz"),
+            "gives the range: {err}"
+        );
+        let marker = daemon.with_extension("args");
+        assert!(
+            !marker.exists(),
+            "{} was started at {rate} Hz",
+            daemon.display()
+        );
+        assert!(
+            !bins.join("sim-plant.args").exists(),
+            "sim-plant was started at {rate} Hz"
+        );
+    }
+    let _ = std::fs::remove_dir_all(bins);
+    let _ = std::fs::remove_dir_all(out_dir);
 }
 
 #[test]

@@ -9,8 +9,11 @@ pub const MAX_JOINTS: usize = 12;
 pub const MIN_JOINTS: usize = 3;
 /// Critical points per link (Fig. 7a: five per arm).
 pub const CRITICAL_POINTS_PER_LINK: usize = 5;
-/// Most obstacles the algorithm tracks at once (matches the IPC observation).
-pub const MAX_OBSTACLES: usize = 64;
+/// Most obstacles a scene may have and the algorithm tracks at once: the one limit.
+/// The scenario check refuses more; the IPC `Observation` and `GroundTruth` carry
+/// exactly this many (`pursuit_interface::MAX_OBSERVED_OBSTACLES`, pinned equal by
+/// compile-time assertions in `pursuitd` and `sim-plant`).
+pub const MAX_OBSTACLES: usize = 32;
 
 /// A point in the plane, mm.
 pub type Point = Vector2<f64>;

@@ -12,7 +12,7 @@ use crate::config::{ConfigError, Overrides};
 /// algorithm at 1 kHz under the prefix `pursuit`, and stops cleanly on Ctrl-C or
 /// SIGTERM.
 #[derive(Debug, Clone, PartialEq, Parser)]
-#[command(name = "pursuitd", version, about, long_about = None)]
+#[command(name = "pursuitd", version, about, long_about = None, allow_negative_numbers = true)]
 pub struct Args {
     /// Daemon config file [default: config/daemon.toml if present, else built-in defaults].
     #[arg(long, value_name = "FILE")]

@@ -31,10 +31,8 @@ use pursuit_rt::config::{RtSection, RtSettings, TomlError};
 use pursuit_rt::rt::RtConfig;
 use serde::Deserialize;
 
-/// Lowest control rate the daemon accepts, Hz.
-pub const DAEMON_MIN_RATE_HZ: f64 = 100.0;
-/// Highest control rate the daemon accepts, Hz.
-pub const DAEMON_MAX_RATE_HZ: f64 = 10_000.0;
+/// The control rates the daemon accepts, Hz (shared with `pursuit run`).
+pub use pursuit_rt::config::{DAEMON_MAX_RATE_HZ, DAEMON_MIN_RATE_HZ};
 
 /// The file used when `--config` is not given, if it exists (relative to the current
 /// directory: start the daemon from the repository root).

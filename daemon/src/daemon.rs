@@ -258,6 +258,9 @@ pub fn run(
     shared: Arc<Shared>,
 ) -> Result<RunReport, DaemonError> {
     let names = ServiceNames::new(&settings.prefix)?;
+    if let Some(dir) = &settings.stats_dir {
+        check_stats_dir(dir)?;
+    }
     let iox = iceoryx2_config(&names, settings.iceoryx2_config.as_deref())
         .map_err(|e| DaemonError::ipc("iceoryx2 config", e))?;
     let started_ns = monotonic_ns();
@@ -313,6 +316,21 @@ pub fn run(
         rt: shared.rt.get().cloned(),
         shm_removed: tidy.removed,
     })
+}
+
+/// Creates `dir` and writes (and removes) a probe file in it, so that a directory
+/// the statistics could not be written to is refused at start, not at exit.
+pub fn check_stats_dir(dir: &Path) -> Result<(), DaemonError> {
+    let fail = |what, source| DaemonError::StatsDir {
+        dir: dir.to_path_buf(),
+        what,
+        source,
+    };
+    std::fs::create_dir_all(dir).map_err(|e| fail("cannot create it", e))?;
+    let probe = dir.join(format!(".pursuitd-probe-{}", std::process::id()));
+    std::fs::write(&probe, b"probe\n").map_err(|e| fail("cannot write into it", e))?;
+    std::fs::remove_file(&probe).map_err(|e| fail("cannot remove a file from it", e))?;
+    Ok(())
 }
 
 fn us(ns: u64) -> f64 {

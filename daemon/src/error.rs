@@ -47,6 +47,20 @@ pub enum DaemonError {
         /// Thread name.
         thread: &'static str,
     },
+    /// The statistics directory cannot be created or written; found at start, so
+    /// that a run's statistics are not lost at its end.
+    #[error(
+        "statistics directory {}: {what}: {source} (choose a writable --stats-dir or stats_dir)",
+        dir.display()
+    )]
+    StatsDir {
+        /// The directory.
+        dir: PathBuf,
+        /// What failed ("cannot create it", "cannot write into it").
+        what: &'static str,
+        /// The I/O error.
+        source: std::io::Error,
+    },
     /// Writing a file failed.
     #[error("cannot write {}: {source}", path.display())]
     Write {

@@ -100,6 +100,10 @@ impl Algorithm {
     }
 }
 
+// One obstacle limit (pursuit_core::MAX_OBSTACLES): what the wire carries is what a
+// scenario may have.
+const _: () = assert!(MAX_OBSTACLES == pursuit_interface::MAX_OBSERVED_OBSTACLES);
+
 /// Converts a validated observation for the algorithm (t = stamp / 1e9 s).
 pub fn to_core_observation(v: &pursuit_interface::ValidObservation, out: &mut CoreObservation) {
     out.t = v.header.stamp_ns as f64 * 1e-9;

@@ -28,6 +28,12 @@ use crate::rt::{FIFO_MAX_PRIORITY, FIFO_MIN_PRIORITY, RtConfig};
 /// Largest timer slack `[rt] timer_slack_ns` accepts, ns (10 ms).
 pub const MAX_TIMER_SLACK_NS: u64 = 10_000_000;
 
+/// Lowest control rate the daemon accepts (`rate_hz`, `--rate`), Hz. Here, not in the
+/// daemon, so that `pursuit run` checks the same range before it starts anything.
+pub const DAEMON_MIN_RATE_HZ: f64 = 100.0;
+/// Highest control rate the daemon accepts, Hz (see [`DAEMON_MIN_RATE_HZ`]).
+pub const DAEMON_MAX_RATE_HZ: f64 = 10_000.0;
+
 /// Largest CPU number accepted in a CPU list (the size of a Linux CPU set).
 pub const MAX_CPU: usize = 1023;
 

@@ -14,7 +14,7 @@ use sim_plant::{PlantConfig, RunOptions};
 /// The simulated plant: an arm that follows joint commands and a scene that observes
 /// the object and obstacles and judges the run, over iceoryx2.
 #[derive(Debug, Parser)]
-#[command(name = "sim-plant", version)]
+#[command(name = "sim-plant", version, allow_negative_numbers = true)]
 struct Args {
     /// Plant config file [default: config/plant.toml if present, else the defaults].
     #[arg(long, value_name = "FILE")]

@@ -32,6 +32,10 @@ pub enum SceneError {
     },
 }
 
+// One obstacle limit (pursuit_core::MAX_OBSTACLES): a scenario the check accepts
+// fits in an Observation and a GroundTruth.
+const _: () = assert!(MAX_OBSTACLES == MAX_OBSERVED_OBSTACLES);
+
 /// Object, obstacles and the sensor.
 #[derive(Debug, Clone)]
 pub struct SceneSim {

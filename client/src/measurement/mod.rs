@@ -4,7 +4,7 @@
 //!
 //! | section | ours | against | module |
 //! |---|---|---|---|
-//! | `tick` | `Tracker::tick` at 4, 16, 64 obstacles | the naive tick (heap `DMatrix`, SVD pseudo-inverse, dense projector) at 4 | [`tick`], [`naive`] |
+//! | `tick` | `Tracker::tick` at 4, 16, 32 obstacles (32 = `MAX_OBSTACLES`, the most a scene may have) | the naive tick (heap `DMatrix`, SVD pseudo-inverse, dense projector) at 4 | [`tick`], [`naive`] |
 //! | `wake` | the daemon's loop timing at 1 kHz | the bare deadline-sleep loop, same RT settings | [`wake`] |
 //! | `ipc` | iceoryx2 `JointCommand` -> `JointState` round trip | the same bytes over UDS and UDP; iceoryx2 bare ping-pong (floor) | [`ipc`], [`link`], [`peer`] |
 //! | `planner` | `ScenePlanner` observe + plan, 5/17/65 bodies, 40/200 points | (absolute) | [`planner`] |
@@ -15,7 +15,7 @@
 //! ## JSON (`--json`): one object
 //! ```text
 //! {
-//!   "tick":    { "obstacles_4":  {"p50_ns", "p99_ns"}, "obstacles_16": {..}, "obstacles_64": {..},
+//!   "tick":    { "obstacles_4":  {"p50_ns", "p99_ns"}, "obstacles_16": {..}, "obstacles_32": {..},
 //!                "naive_4": {"p50_ns", "p99_ns"},
 //!                "vs_naive": ours/naive p50 at 4 obstacles, "vs_naive_p99": the same at p99 },
 //!   "wake":    { "ours":  {"p50_us", "p99_us", "p999_us", "max_us"}, "floor": {..},
@@ -66,6 +66,7 @@ use stats::{Summary, ratio, us};
 
 /// Arguments of `pursuit bench`.
 #[derive(Debug, Clone, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct BenchArgs {
     /// Print one JSON object instead of the table.
     #[arg(long)]

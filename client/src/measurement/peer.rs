@@ -37,6 +37,7 @@ pub const RETRY_NS: u64 = 100_000;
 
 /// Arguments of `pursuit bench-peer`.
 #[derive(Debug, Clone, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct PeerArgs {
     /// Which transport to answer on.
     #[arg(long, value_enum)]

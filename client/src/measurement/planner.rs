@@ -1,6 +1,6 @@
 //! `planner`: the planner thread's update, [`ScenePlanner::observe`] followed by
 //! [`ScenePlanner::plan`], timed together, for 5, 17 and 65 bodies (the object and
-//! 4, 16 or 64 obstacles) and history windows of 40 and 200 points
+//! 4, 16 or 32 obstacles, the most a scene may have) and history windows of 40 and 200 points
 //! ([`PipelineParams::history_points`]), other parameters default.
 //!
 //! The scene: observations at 50 Hz with 0.5 mm of deterministic pseudo-noise;
@@ -20,7 +20,7 @@ use super::stats::{self, Summary};
 /// Observation rate, Hz.
 pub const OBSERVATION_HZ: f64 = 50.0;
 /// Obstacle counts (bodies = 1 + these).
-pub const OBSTACLES: [usize; 3] = [4, 16, 64];
+pub const OBSTACLES: [usize; 3] = [4, 16, MAX_OBSTACLES];
 /// History windows, points.
 pub const HISTORIES: [usize; 2] = [40, 200];
 

@@ -41,7 +41,7 @@ pub struct TickScene {
 }
 
 impl TickScene {
-    /// A scene with `obstacles` (0..=64) obstacles.
+    /// A scene with `obstacles` (0..=[`MAX_OBSTACLES`]) obstacles.
     pub fn new(obstacles: usize) -> Self {
         let arm = ArmModel::paper();
         let q0 = joints_from(&[0.3, 0.3, 0.6, 0.5, 0.5, 0.8]).expect("six joints fit");
@@ -136,7 +136,7 @@ pub fn limits() -> JointLimits {
 /// What the tick section measured.
 #[derive(Debug, Clone)]
 pub struct TickResult {
-    /// Ours at 4, 16, 64 obstacles, ns.
+    /// Ours at 4, 16, [`MAX_OBSTACLES`] obstacles, ns.
     pub ours: [(usize, Summary); 3],
     /// Naive at 4 obstacles, ns.
     pub naive_4: Summary,
@@ -154,14 +154,14 @@ impl TickResult {
     }
 }
 
-/// Times `ticks` ticks of ours at 4, 16 and 64 obstacles, and of the naive tick
+/// Times `ticks` ticks of ours at 4, 16 and [`MAX_OBSTACLES`] (32) obstacles, and of the naive tick
 /// at 4, interleaved with ours at 4 in blocks of 1000.
 pub fn run(ticks: usize) -> TickResult {
     const BLOCK: usize = 1000;
     let mut out = [
         (4, stats::histogram()),
         (16, stats::histogram()),
-        (64, stats::histogram()),
+        (MAX_OBSTACLES, stats::histogram()),
     ];
     let mut naive_h = stats::histogram();
     let mut ours4 = (TickScene::new(4), TickScene::tracker());
@@ -224,7 +224,7 @@ mod tests {
         let arm = ArmModel::paper();
         let mut exercised_null_space = false;
         let mut moved = 0;
-        for n in [0, 4, 16, 64] {
+        for n in [0, 4, 16, MAX_OBSTACLES] {
             let mut scene = TickScene::new(n);
             let mut ours = TickScene::tracker();
             let mut naive = TickScene::naive();

@@ -33,6 +33,7 @@ pub const WATCH_PERIOD: Duration = Duration::from_millis(500);
 
 /// `pursuit status` arguments.
 #[derive(Debug, Clone, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct StatusArgs {
     /// Print one JSON object (with --watch: one per line).
     #[arg(long)]

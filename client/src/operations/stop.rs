@@ -19,6 +19,7 @@ pub const RESEND_PERIOD: Duration = Duration::from_secs(1);
 
 /// `pursuit stop` arguments.
 #[derive(Debug, Clone, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct StopArgs {
     /// Service prefix of the daemon to stop.
     #[arg(long, value_name = "P", default_value = DEFAULT_PREFIX)]

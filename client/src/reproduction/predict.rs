@@ -16,6 +16,7 @@ pub const MAX_HORIZON: usize = 10_000;
 
 /// `pursuit predict` flags.
 #[derive(Debug, Clone, clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct PredictArgs {
     /// CSV file of observed points `x,y` (mm), oldest first; optional header line.
     #[arg(long, value_name = "FILE")]

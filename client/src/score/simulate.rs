@@ -13,6 +13,7 @@ use crate::scenarios;
 
 /// `pursuit simulate` arguments.
 #[derive(Debug, Clone, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct SimulateArgs {
     /// Built-in scenario name or scenario file.
     #[arg(long, value_name = "NAME|FILE", default_value = scenarios::DEFAULT)]

@@ -25,6 +25,7 @@ use crate::scenarios;
 
 /// `pursuit suite` arguments.
 #[derive(Debug, Clone, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct SuiteArgs {
     /// Number of scenes.
     #[arg(long, value_name = "N", default_value_t = 100)]

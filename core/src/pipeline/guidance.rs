@@ -2,7 +2,12 @@
 //!
 //! - **Phases.** `waiting` (no object seen) -> `observing` (the history fills; the
 //!   arm holds its posture) -> `tracking` (a plan is in force) -> `grasped`;
-//!   `holding` while the adapter reports a fault or a hold request.
+//!   `holding` while the adapter reports a fault or a hold request. `grasped` is
+//!   latched: the first tick the end-effector is within the grasp tolerances of the
+//!   object (not on a via leg) the gripper is taken to close, and from then on the
+//!   object is held and moves with the hand. The phase stays `grasped` for the rest
+//!   of the run (a hold shows `holding` while it lasts, then `grasped` again) and the
+//!   arm keeps following the object's estimate.
 //! - **Holding clear.** While observing or holding, a method that avoids while
 //!   holding ([`crate::avoid::Method::avoids_while_holding`]) keeps the arm at its
 //!   hold posture but moves it out of the way of an obstacle that comes at it, and
@@ -85,6 +90,8 @@ pub struct Guidance {
     follow_id: u64,
     follow_next: usize,
     follow_done: bool,
+    /// Latched at the first grasp (see the module doc).
+    grasped: bool,
 }
 
 impl Guidance {
@@ -122,6 +129,7 @@ impl Guidance {
             follow_id: 0,
             follow_next: 0,
             follow_done: true,
+            grasped: false,
         }
     }
 
@@ -369,6 +377,9 @@ impl Guidance {
             }
             Phase::Tracking | Phase::Grasped => {}
         }
+        if self.grasped {
+            self.phase = Phase::Grasped;
+        }
 
         let n = self.obstacles_at(t);
         let backs_out = self.params.tracker.method.avoids_while_holding();
@@ -422,9 +433,8 @@ impl Guidance {
             && object_error.xy().norm() < g.position_mm
             && object_error.z.abs() < g.attitude_rad
         {
+            self.grasped = true;
             self.phase = Phase::Grasped;
-        } else if self.phase == Phase::Grasped && object_error.xy().norm() > 5.0 * g.position_mm {
-            self.phase = Phase::Tracking;
         }
         GuidanceOutput {
             command: out.command,

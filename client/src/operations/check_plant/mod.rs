@@ -31,6 +31,7 @@ pub const RATE_WINDOW: Duration = Duration::from_secs(1);
 
 /// `pursuit check-plant` arguments.
 #[derive(Debug, Clone, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct CheckPlantArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]

@@ -42,6 +42,7 @@ use crate::link::{Link, fmt_secs};
 use crate::operations::status::{STATUS_TIMEOUT, phase_name, scene_time_s};
 use crate::scenarios;
 use pursuit_rt::clock::monotonic_ns;
+use pursuit_rt::config::{DAEMON_MAX_RATE_HZ, DAEMON_MIN_RATE_HZ};
 
 /// Without a fresh status for this long, the run fails.
 pub const STATUS_SILENCE: Duration = Duration::from_secs(2);
@@ -57,6 +58,7 @@ pub const LOOP_PERIOD: Duration = Duration::from_millis(3);
 
 /// `pursuit run` arguments.
 #[derive(Debug, Clone, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct RunArgs {
     /// Built-in scenario name or scenario file.
     #[arg(long, value_name = "NAME|FILE", default_value = scenarios::DEFAULT)]
@@ -257,9 +259,11 @@ impl Plan {
         let scenario = scenarios::load(&args.scenario, &[])?;
         let duration_s = args.duration.unwrap_or(scenario.duration_s);
         seconds("--duration", duration_s)?;
+        // The daemon's own range, checked here so that nothing starts for a rate
+        // the daemon would refuse.
         anyhow::ensure!(
-            args.rate.is_finite() && args.rate > 0.0,
-            "--rate {}: must be a positive number of Hz",
+            args.rate.is_finite() && (DAEMON_MIN_RATE_HZ..=DAEMON_MAX_RATE_HZ).contains(&args.rate),
+            "--rate {} Hz is outside {DAEMON_MIN_RATE_HZ}..={DAEMON_MAX_RATE_HZ} Hz (the daemon's control rate)",
             args.rate
         );
         let connect_timeout = seconds("--connect-timeout", args.connect_timeout)?;

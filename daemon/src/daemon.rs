@@ -25,6 +25,7 @@ use pursuit_interface::{RejectReason, ServiceNames, ValidationParams, iceoryx2_c
 use tracing::{info, warn};
 
 use crate::DaemonError;
+use crate::claim::Claim;
 use crate::config::Settings;
 use crate::control::{ControlLogic, ControlLoop, ControlParams};
 use crate::planner::{PlannerSetup, run_planner_thread};
@@ -272,8 +273,10 @@ pub fn run(
         &settings.process_cpus,
         settings.keep_awake,
     );
-    let c = cleanup::reclaim_dead_nodes(&iox, "pursuitd-cleanup")
-        .map_err(|e| DaemonError::ipc("start-up cleanup", e))?;
+    // One commander per arm: refused here, before any port, when another daemon
+    // holds the prefix. Reclaims dead nodes first.
+    let claim = Claim::take(&iox, &names)?;
+    let c = claim.reclaimed;
     if c.cleaned > 0 || c.failed > 0 {
         info!(
             "start-up: cleaned up {} dead iceoryx2 node(s) of prefix {:?}, {} failed",
@@ -300,6 +303,7 @@ pub fn run(
     wait_for_stop(&shared, &threads, duration);
     info!("stopping");
     let collector = threads.join(layout)?;
+    drop(claim);
     let summary = collector.summary();
     let files = match &settings.stats_dir {
         Some(dir) => write_stats(dir, &collector, &summary, settings, algorithm, &shared)?,

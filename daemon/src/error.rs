@@ -27,6 +27,19 @@ pub enum DaemonError {
         /// The interface error (names the node, service or file).
         source: pursuit_interface::InterfaceError,
     },
+    /// Another daemon holds the prefix (one commander per arm).
+    #[error(
+        "a pursuitd is already running on prefix {prefix:?} ({}; it holds the service {service}): one daemon commands an arm. Stop it first (`pursuit stop --prefix {prefix}`) or choose another --prefix",
+        pid.map_or_else(|| "pid unknown: its node is not listed yet".to_owned(), |p| format!("pid {p}"))
+    )]
+    AlreadyRunning {
+        /// The prefix.
+        prefix: String,
+        /// The claim's service.
+        service: String,
+        /// The running daemon's process id, when its node is listed.
+        pid: Option<u32>,
+    },
     /// The control rate was refused.
     #[error("control rate: {0}")]
     Timing(#[from] TimingError),

@@ -20,6 +20,7 @@
 //! `tests/no_alloc_infra.rs` checks the allocation part for the infrastructure,
 //! `tests/no_alloc_tick.rs` for a whole control tick with real iceoryx2 ports.
 
+pub mod claim;
 pub mod cli;
 pub mod config;
 pub mod control;

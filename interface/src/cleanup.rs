@@ -14,6 +14,7 @@
 //! of the prefix in between could lose the management file; iceoryx2 recreates it
 //! for the next node.
 
+use iceoryx2::node::NodeView;
 use iceoryx2::prelude::{CallbackProgression, Config, Node, NodeState, ipc};
 
 use crate::names::ServiceNames;
@@ -125,4 +126,36 @@ pub fn last_one_out(config: &Config, names: &ServiceNames) -> Tidy {
     }
     t.left = transport::shm_files(names);
     t
+}
+
+/// An alive node of another process on the prefix.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Peer {
+    /// Its node name (e.g. `pursuitd-control`); empty when its details are unreadable.
+    pub name: String,
+    /// Its process id.
+    pub pid: u32,
+}
+
+/// The alive nodes of other processes under `config`'s prefix (for "who holds this
+/// prefix" errors); empty when the nodes cannot be listed.
+pub fn alive_peers(config: &Config) -> Vec<Peer> {
+    let own = std::process::id();
+    let mut peers = Vec::new();
+    let _ = Node::<ipc::Service>::list(config, |state| {
+        if let NodeState::Alive(view) = state
+            && let Ok(pid) = view.id().pid::<ipc::Service>()
+            && let Ok(pid) = u32::try_from(pid.value())
+            && pid != own
+        {
+            let name = view
+                .details()
+                .as_ref()
+                .map(|d| d.name().as_str().to_owned())
+                .unwrap_or_default();
+            peers.push(Peer { name, pid });
+        }
+        CallbackProgression::Continue
+    });
+    peers
 }

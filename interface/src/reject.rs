@@ -35,11 +35,14 @@ pub enum RejectReason {
     StampInFuture = 11,
     /// `stamp_ns` lies further in the past than the maximum age allows.
     StampTooOld = 12,
+    /// A command from a second source while another still commands the plant (one
+    /// commander per arm, `docs/interface.md` 3.2).
+    SecondCommander = 13,
 }
 
 impl RejectReason {
     /// Number of defined reasons.
-    pub const COUNT: usize = 13;
+    pub const COUNT: usize = 14;
 
     /// Every reason, in counter order (`ALL[i] as usize == i`).
     pub const ALL: [RejectReason; Self::COUNT] = [
@@ -56,6 +59,7 @@ impl RejectReason {
         Self::SequenceNotIncreasing,
         Self::StampInFuture,
         Self::StampTooOld,
+        Self::SecondCommander,
     ];
 
     /// The counter index, `self as usize`.
@@ -79,6 +83,7 @@ impl RejectReason {
             Self::SequenceNotIncreasing => "sequence_not_increasing",
             Self::StampInFuture => "stamp_in_future",
             Self::StampTooOld => "stamp_too_old",
+            Self::SecondCommander => "second_commander",
         }
     }
 }
@@ -272,6 +277,19 @@ pub enum Rejection {
         /// Header source id.
         source_id: u32,
     },
+    /// A valid command from `source_id` while `commander` still commands the plant
+    /// (its newest command is younger than the watchdog).
+    #[error(
+        "command from source {source_id} while source {commander} commands this plant (one commander at a time; it may take over {watchdog_ns} ns after the other's last command)"
+    )]
+    SecondCommander {
+        /// Header source id of the refused command.
+        source_id: u32,
+        /// Source id of the commander in charge.
+        commander: u32,
+        /// The plant's command watchdog, ns.
+        watchdog_ns: u64,
+    },
 }
 
 impl Rejection {
@@ -291,6 +309,7 @@ impl Rejection {
             Self::SequenceNotIncreasing { .. } => RejectReason::SequenceNotIncreasing,
             Self::StampInFuture { .. } => RejectReason::StampInFuture,
             Self::StampTooOld { .. } => RejectReason::StampTooOld,
+            Self::SecondCommander { .. } => RejectReason::SecondCommander,
         }
     }
 }

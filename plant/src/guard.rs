@@ -11,6 +11,11 @@
 //!   (`POSITION_CLAMPED`), feedforward velocities to the speed limits
 //!   (`VELOCITY_CLAMPED`), both counted; `HOLD` holds (`HOLDING_REQUESTED`). The
 //!   next joint state **echoes** its sequence and stamp.
+//! - **One commander at a time**: the source of the newest valid command commands
+//!   the plant; a valid command from another source while that one's newest command
+//!   is younger than the watchdog is refused (`second_commander`, counted and
+//!   flagged like every refusal). Once the commander has been silent for a watchdog
+//!   period another source may take over (a restarted daemon).
 //! - **Watchdog**: when the newest valid command's stamp is older than `watchdog`
 //!   (or none has come yet) the plant holds at zero velocity with
 //!   `HOLDING_WATCHDOG`, the commands still in the delay line are dropped, and the
@@ -111,6 +116,8 @@ pub struct Guarded<P> {
     following: Following,
     /// Stamp of the newest valid command received, ns.
     newest_stamp_ns: Option<u64>,
+    /// Source id of the newest valid command (the commander).
+    commander: Option<u32>,
     /// Echo of the last command that took effect (sequence, stamp).
     applied: Option<(u64, u64)>,
     watchdog_holding: bool,
@@ -129,6 +136,7 @@ impl<P: Plant> Guarded<P> {
             ring: DelayRing::new(p.delay_slots),
             following: Following::Nothing,
             newest_stamp_ns: None,
+            commander: None,
             applied: None,
             watchdog_holding: true,
             position_clamped: false,
@@ -176,12 +184,14 @@ impl<P: Plant> Guarded<P> {
         let joints = self.plant.limits().joint_count;
         let checked = raw
             .validate(now_ns, &self.p.validation, Some(joints))
+            .and_then(|c| self.one_commander(now_ns, c.header.source_id).map(|()| c))
             .and_then(|c| self.tracker.accept(&c.header).map(|_| c));
         match checked {
             Ok(c) => {
                 self.last_refused = false;
                 self.counters.accepted += 1;
                 self.newest_stamp_ns = Some(c.header.stamp_ns);
+                self.commander = Some(c.header.source_id);
                 let before = self.ring.dropped();
                 self.ring
                     .push(now_ns.saturating_add(self.p.transport_delay_ns), c);
@@ -194,6 +204,27 @@ impl<P: Plant> Guarded<P> {
                 self.counters.refused_by_reason[e.reason().index()] += 1;
                 Err(e)
             }
+        }
+    }
+
+    /// The source commanding the plant (of the newest valid command), if any.
+    pub fn commander(&self) -> Option<u32> {
+        self.commander
+    }
+
+    /// Refuses `source_id` while another source commands (see the module docs).
+    fn one_commander(&self, now_ns: u64, source_id: u32) -> Result<(), Rejection> {
+        match (self.commander, self.newest_stamp_ns) {
+            (Some(commander), Some(stamp))
+                if commander != source_id && now_ns.saturating_sub(stamp) <= self.p.watchdog_ns =>
+            {
+                Err(Rejection::SecondCommander {
+                    source_id,
+                    commander,
+                    watchdog_ns: self.p.watchdog_ns,
+                })
+            }
+            _ => Ok(()),
         }
     }
 
@@ -379,6 +410,53 @@ mod tests {
         assert_eq!((c.accepted, c.refused), (1, 2));
         assert_eq!(c.refused_by_reason[RejectReason::NotFinite.index()], 1);
         assert_ne!(g.flags() & JOINT_STATE_COMMAND_REFUSED, 0);
+    }
+
+    fn from(source: u32, seq: u64, stamp: u64, q0: f64) -> JointCommand {
+        let mut c = cmd(seq, stamp, q0);
+        c.header.source_id = source;
+        c
+    }
+
+    /// Issue 12 (4): a second daemon's commands were followed alongside the first's.
+    #[test]
+    fn one_commander_at_a_time_and_a_silent_one_can_be_replaced() {
+        let mut g = guarded();
+        g.offer(T0, &from(7, 1, T0, 0.5)).expect("first commander");
+        g.step(T0, 0.001);
+        assert_eq!(g.commander(), Some(7));
+        let t = T0 + MS;
+        let e = g
+            .offer(t, &from(8, 1, t, -0.5))
+            .expect_err("a second commander while the first is fresh");
+        assert_eq!(e.reason(), RejectReason::SecondCommander);
+        assert!(e.to_string().contains("source 8 while source 7"), "{e}");
+        g.step(t, 0.001);
+        assert_eq!(
+            g.plant().q[0],
+            0.5,
+            "the second one's target was not followed"
+        );
+        assert_ne!(g.flags() & JOINT_STATE_COMMAND_REFUSED, 0);
+        assert_eq!(
+            g.counters().refused_by_reason[RejectReason::SecondCommander.index()],
+            1
+        );
+        g.offer(t, &from(7, 2, t, 0.4))
+            .expect("the commander goes on");
+        // The commander falls silent for longer than the watchdog: another may take
+        // over (a restarted daemon).
+        let later = t + 11 * MS;
+        g.step(later, 0.001);
+        g.offer(later, &from(8, 2, later, -0.5))
+            .expect("takes over after the watchdog");
+        g.step(later, 0.001);
+        assert_eq!(g.commander(), Some(8));
+        assert_eq!(g.plant().q[0], -0.5);
+        let e = g
+            .offer(later, &from(7, 3, later, 0.5))
+            .expect_err("the old one is now the second");
+        assert_eq!(e.reason(), RejectReason::SecondCommander);
     }
 
     #[test]

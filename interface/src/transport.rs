@@ -52,11 +52,38 @@ pub enum InterfaceError {
         /// Why.
         reason: String,
     },
+    /// The prefix's iceoryx2 management file in /dev/shm is not safe to use: another
+    /// user owns it, or it is empty (truncated), which would make node creation wait
+    /// forever. Checked before every node is created.
+    #[error(
+        "iceoryx2 management file {} of prefix {prefix:?} {problem} (owner uid {owner_uid}{}, {size} bytes); this process runs as uid {own_uid}. Nothing can start on this prefix until it is fixed: stop every Pursuit process of the prefix, remove the file (`rm {}`), and deploy so that no other user can write it (README, \"Threat model\")",
+        path.display(),
+        owner_name.as_deref().map(|n| format!(" ({n})")).unwrap_or_default(),
+        path.display()
+    )]
+    ManagementFile {
+        /// The file.
+        path: PathBuf,
+        /// The iceoryx2 prefix (`{prefix}_`).
+        prefix: String,
+        /// What is wrong ("is owned by another user", "is empty (truncated)").
+        problem: &'static str,
+        /// Owner of the file.
+        owner_uid: u32,
+        /// The owner's user name, when known.
+        owner_name: Option<String>,
+        /// Size of the file, bytes.
+        size: u64,
+        /// This process's effective uid.
+        own_uid: u32,
+    },
     /// The node could not be created.
-    #[error("node {name:?}: {source}")]
+    #[error("node {name:?} (iceoryx2 root path {root}): {source}")]
     Node {
         /// Node name.
         name: String,
+        /// iceoryx2's root path, where node and service descriptions live.
+        root: String,
         /// iceoryx2's error.
         source: NodeCreationFailure,
     },
@@ -141,9 +168,146 @@ pub fn iceoryx2_config(
     Ok(config)
 }
 
+/// How long a process waits for its iceoryx2 node at most. Past it, the
+/// [`open_node`] watchdog ends the process with an error naming the prefix's
+/// management file: iceoryx2 0.10 retries a damaged one forever.
+pub const NODE_CREATION_LIMIT: std::time::Duration = std::time::Duration::from_secs(2);
+
+/// How long an empty management file may stay empty before it counts as truncated
+/// (a peer creating it at the same moment fills it within microseconds).
+const EMPTY_GRACE: std::time::Duration = std::time::Duration::from_millis(200);
+
+/// The prefix's iceoryx2 management files in /dev/shm (`{prefix}…global_mgmt`; one
+/// per prefix and iceoryx2 version, created world-writable by iceoryx2 0.10).
+pub fn management_files(config: &Config) -> Vec<PathBuf> {
+    let prefix = config.global.prefix.to_string();
+    let Ok(dir) = std::fs::read_dir("/dev/shm") else {
+        return Vec::new();
+    };
+    dir.filter_map(Result::ok)
+        .filter(|e| {
+            let n = e.file_name();
+            let n = n.to_string_lossy();
+            n.starts_with(&prefix) && n.ends_with(GLOBAL_MGMT_SUFFIX)
+        })
+        .map(|e| e.path())
+        .collect()
+}
+
+fn user_name(uid: u32) -> Option<String> {
+    nix::unistd::User::from_uid(nix::unistd::Uid::from_raw(uid))
+        .ok()
+        .flatten()
+        .map(|u| u.name)
+}
+
+/// Refuses a management file of `config`'s prefix that another user owns or that
+/// is empty (see [`InterfaceError::ManagementFile`]).
+pub fn check_management_files(config: &Config) -> Result<(), InterfaceError> {
+    use std::os::unix::fs::MetadataExt;
+    let own_uid = nix::unistd::geteuid().as_raw();
+    for path in management_files(config) {
+        let mut meta = match std::fs::symlink_metadata(&path) {
+            Ok(m) => m,
+            Err(_) => continue, // removed meanwhile: iceoryx2 creates a new one
+        };
+        let started = std::time::Instant::now();
+        while meta.len() == 0 && meta.uid() == own_uid && started.elapsed() < EMPTY_GRACE {
+            std::thread::sleep(std::time::Duration::from_millis(10));
+            match std::fs::symlink_metadata(&path) {
+                Ok(m) => meta = m,
+                Err(_) => break,
+            }
+        }
+        let problem = if meta.uid() != own_uid {
+            "is owned by another user"
+        } else if !meta.file_type().is_file() {
+            "is not a regular file"
+        } else if meta.len() == 0 {
+            "is empty (truncated)"
+        } else {
+            continue;
+        };
+        return Err(InterfaceError::ManagementFile {
+            path,
+            prefix: config.global.prefix.to_string(),
+            problem,
+            owner_uid: meta.uid(),
+            owner_name: user_name(meta.uid()),
+            size: meta.len(),
+            own_uid,
+        });
+    }
+    Ok(())
+}
+
+/// Ends the process if the node creation it guards takes longer than
+/// [`NODE_CREATION_LIMIT`]: a damaged management file that appeared after the check
+/// (or a damage the check does not recognise) must not hang the process.
+struct CreationWatchdog {
+    done: std::sync::mpsc::Sender<()>,
+}
+
+impl CreationWatchdog {
+    fn start(config: &Config, name: &str) -> Self {
+        let (done, rx) = std::sync::mpsc::channel::<()>();
+        let (prefix, name) = (config.global.prefix.to_string(), name.to_owned());
+        let files = management_files(config);
+        let _ = std::thread::Builder::new()
+            .name("iox2-node-watchdog".into())
+            .spawn(move || {
+                if let Err(std::sync::mpsc::RecvTimeoutError::Timeout) =
+                    rx.recv_timeout(NODE_CREATION_LIMIT)
+                {
+                    let listed: Vec<String> = files
+                        .iter()
+                        .map(|p| {
+                            use std::os::unix::fs::MetadataExt;
+                            match std::fs::symlink_metadata(p) {
+                                Ok(m) => format!(
+                                    "{} (owner uid {}{}, {} bytes)",
+                                    p.display(),
+                                    m.uid(),
+                                    user_name(m.uid())
+                                        .map(|n| format!(" ({n})"))
+                                        .unwrap_or_default(),
+                                    m.len()
+                                ),
+                                Err(_) => p.display().to_string(),
+                            }
+                        })
+                        .collect();
+                    eprintln!(
+                        "error: iceoryx2 node {name:?} of prefix {prefix:?} not created within {} s: the prefix's management file in /dev/shm ({}) is probably damaged by another process. Stop every Pursuit process of the prefix, remove the file, and deploy so that no other user can write it (README, \"Threat model\")",
+                        NODE_CREATION_LIMIT.as_secs(),
+                        if listed.is_empty() {
+                            format!("/dev/shm/{prefix}*{GLOBAL_MGMT_SUFFIX}")
+                        } else {
+                            listed.join(", ")
+                        }
+                    );
+                    std::process::exit(2);
+                }
+            });
+        Self { done }
+    }
+}
+
+impl Drop for CreationWatchdog {
+    fn drop(&mut self) {
+        let _ = self.done.send(());
+    }
+}
+
 /// A node named `name` with `config` and `SignalHandlingMode::Disabled`.
+///
+/// Bounded (issue 12): the prefix's management file is checked first
+/// ([`check_management_files`]), and a creation that still takes longer than
+/// [`NODE_CREATION_LIMIT`] ends the process with an error naming the file.
 pub fn open_node<S: Service>(config: &Config, name: &str) -> Result<Node<S>, InterfaceError> {
     let node_name = NodeName::new(name).map_err(|e| invalid("node name", name, e))?;
+    check_management_files(config)?;
+    let _watchdog = CreationWatchdog::start(config, name);
     NodeBuilder::new()
         .name(&node_name)
         .config(config)
@@ -151,6 +315,7 @@ pub fn open_node<S: Service>(config: &Config, name: &str) -> Result<Node<S>, Int
         .create::<S>()
         .map_err(|source| InterfaceError::Node {
             name: name.to_owned(),
+            root: config.global.root_path().to_string(),
             source,
         })
 }

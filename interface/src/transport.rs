@@ -56,10 +56,10 @@ pub enum InterfaceError {
     /// user owns it, or it is empty (truncated), which would make node creation wait
     /// forever. Checked before every node is created.
     #[error(
-        "iceoryx2 management file {} of prefix {prefix:?} {problem} (owner uid {owner_uid}{}, {size} bytes); this process runs as uid {own_uid}. Nothing can start on this prefix until it is fixed: stop every Pursuit process of the prefix, remove the file (`rm {}`), and deploy so that no other user can write it (README, \"Threat model\")",
+        "iceoryx2 management file {} of prefix {prefix:?} {problem} (owner uid {owner_uid}{}, {size} bytes); this process runs as uid {own_uid}. {}",
         path.display(),
         owner_name.as_deref().map(|n| format!(" ({n})")).unwrap_or_default(),
-        path.display()
+        advice(problem, path)
     )]
     ManagementFile {
         /// The file.
@@ -194,6 +194,24 @@ pub fn management_files(config: &Config) -> Vec<PathBuf> {
         .collect()
 }
 
+/// [`InterfaceError::ManagementFile`]'s "is owned by another user".
+pub const OWNED_BY_ANOTHER_USER: &str = "is owned by another user";
+
+/// What to do about a refused management file.
+fn advice(problem: &str, path: &Path) -> String {
+    let fix = format!(
+        "stop every Pursuit process of the prefix, remove the file (`rm {}`), and deploy so that no other user can write it (README, \"Threat model\")",
+        path.display()
+    );
+    if problem == OWNED_BY_ANOTHER_USER {
+        format!(
+            "Run every Pursuit process of the prefix as the file's owner; if that user is not Pursuit's, someone else created the file: {fix}"
+        )
+    } else {
+        format!("Nothing can start on this prefix until it is fixed: {fix}")
+    }
+}
+
 fn user_name(uid: u32) -> Option<String> {
     nix::unistd::User::from_uid(nix::unistd::Uid::from_raw(uid))
         .ok()
@@ -220,7 +238,7 @@ pub fn check_management_files(config: &Config) -> Result<(), InterfaceError> {
             }
         }
         let problem = if meta.uid() != own_uid {
-            "is owned by another user"
+            OWNED_BY_ANOTHER_USER
         } else if !meta.file_type().is_file() {
             "is not a regular file"
         } else if meta.len() == 0 {

@@ -25,6 +25,7 @@ use pursuit_interface::{RejectReason, ServiceNames, ValidationParams, iceoryx2_c
 use tracing::{info, warn};
 
 use crate::DaemonError;
+use crate::claim::Claim;
 use crate::config::Settings;
 use crate::control::{ControlLogic, ControlLoop, ControlParams};
 use crate::planner::{PlannerSetup, run_planner_thread};
@@ -258,6 +259,9 @@ pub fn run(
     shared: Arc<Shared>,
 ) -> Result<RunReport, DaemonError> {
     let names = ServiceNames::new(&settings.prefix)?;
+    if let Some(dir) = &settings.stats_dir {
+        check_stats_dir(dir)?;
+    }
     let iox = iceoryx2_config(&names, settings.iceoryx2_config.as_deref())
         .map_err(|e| DaemonError::ipc("iceoryx2 config", e))?;
     let started_ns = monotonic_ns();
@@ -269,8 +273,10 @@ pub fn run(
         &settings.process_cpus,
         settings.keep_awake,
     );
-    let c = cleanup::reclaim_dead_nodes(&iox, "pursuitd-cleanup")
-        .map_err(|e| DaemonError::ipc("start-up cleanup", e))?;
+    // One commander per arm: refused here, before any port, when another daemon
+    // holds the prefix. Reclaims dead nodes first.
+    let claim = Claim::take(&iox, &names)?;
+    let c = claim.reclaimed;
     if c.cleaned > 0 || c.failed > 0 {
         info!(
             "start-up: cleaned up {} dead iceoryx2 node(s) of prefix {:?}, {} failed",
@@ -297,6 +303,7 @@ pub fn run(
     wait_for_stop(&shared, &threads, duration);
     info!("stopping");
     let collector = threads.join(layout)?;
+    drop(claim);
     let summary = collector.summary();
     let files = match &settings.stats_dir {
         Some(dir) => write_stats(dir, &collector, &summary, settings, algorithm, &shared)?,
@@ -313,6 +320,21 @@ pub fn run(
         rt: shared.rt.get().cloned(),
         shm_removed: tidy.removed,
     })
+}
+
+/// Creates `dir` and writes (and removes) a probe file in it, so that a directory
+/// the statistics could not be written to is refused at start, not at exit.
+pub fn check_stats_dir(dir: &Path) -> Result<(), DaemonError> {
+    let fail = |what, source| DaemonError::StatsDir {
+        dir: dir.to_path_buf(),
+        what,
+        source,
+    };
+    std::fs::create_dir_all(dir).map_err(|e| fail("cannot create it", e))?;
+    let probe = dir.join(format!(".pursuitd-probe-{}", std::process::id()));
+    std::fs::write(&probe, b"probe\n").map_err(|e| fail("cannot write into it", e))?;
+    std::fs::remove_file(&probe).map_err(|e| fail("cannot remove a file from it", e))?;
+    Ok(())
 }
 
 fn us(ns: u64) -> f64 {

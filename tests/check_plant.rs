@@ -44,10 +44,19 @@ fn passes_against_sim_plant() {
         .iter()
         .map(|c| c["clause"].as_str().expect("name").to_string())
         .collect();
+    let d = clause(&v, "description");
+    let detail = d["detail"].as_str().expect("detail");
+    assert!(
+        detail.contains("sim-plant fig12")
+            && detail.contains("6 joints")
+            && detail.contains("reach 900.0 mm"),
+        "the description is reported: {detail}"
+    );
     for want in [
         "joint_state_rate",
         "stamps_and_sequences",
         "joint_count_and_limits",
+        "description",
         "follows_command",
         "holds_on_silence",
         "refuses_nan",

@@ -59,7 +59,7 @@ fn check_plant_passes_against_the_python_plant() {
     );
     let v: serde_json::Value = serde_json::from_str(&stdout).expect("json");
     assert_eq!(v["passed"], true, "{v:#}");
-    assert_eq!(v["clauses"].as_array().map(Vec::len), Some(8), "{v:#}");
+    assert_eq!(v["clauses"].as_array().map(Vec::len), Some(9), "{v:#}");
     assert!(
         plant.stop(Duration::from_secs(5)).success(),
         "plant.py exit"
@@ -106,7 +106,7 @@ fn daemon_refuses_a_plant_of_another_protocol_version() {
     assert_eq!(v["phase"], "waiting", "{v}");
     let e = v["last_error"].as_str().expect("last_error");
     assert!(
-        e.contains("protocol version 0") && e.contains("expected 1"),
+        e.contains("protocol version 0") && e.contains("expected 2"),
         "names both versions: {e}"
     );
     assert!(daemon.stop(Duration::from_secs(5)).success(), "pursuitd");

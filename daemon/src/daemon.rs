@@ -1,11 +1,14 @@
 //! Start-up, the threads, and the clean stop (docs/architecture.md, "daemon").
 //!
 //! ```text
-//! main thread      start-up cleanup of dead nodes; spawns the threads below; waits
-//!                  for a stop (Ctrl-C/SIGTERM, a Stop request, --duration, a failing
-//!                  thread); joins; writes the statistics; removes shared memory
+//! main thread      start-up cleanup of dead nodes; spawns the status thread; finds
+//!                  the plant and fits the arm model to it (`discover`); spawns the
+//!                  other threads; waits for a stop (Ctrl-C/SIGTERM, a Stop request,
+//!                  --duration, a failing thread); joins; writes the statistics;
+//!                  removes shared memory
 //! status thread    spawned 1st, SCHED_OTHER: stats drain, DaemonStatus, requests
-//! planner thread   spawned 2nd, SCHED_OTHER: history, prediction, path choice
+//! planner thread   spawned 2nd (once the plant is found), SCHED_OTHER: history,
+//!                  prediction, path choice
 //! control thread   spawned last; rt::apply on itself only (mlock, SCHED_FIFO,
 //!                  pinning, timer slack): the deadline loop
 //! ```
@@ -27,6 +30,7 @@ use tracing::{info, warn};
 use crate::DaemonError;
 use crate::config::Settings;
 use crate::control::{ControlLogic, ControlLoop, ControlParams};
+use crate::discover::{Search, find_plant};
 use crate::planner::{PlannerSetup, run_planner_thread};
 use crate::scenario::Algorithm;
 use crate::shared::{EventSink, Shared, event_channel};
@@ -132,17 +136,19 @@ struct Start<'a> {
 
 type Handle<T> = JoinHandle<Result<T, DaemonError>>;
 
-/// The daemon's three threads, spawned in the order of the module docs.
+/// The daemon's three threads, spawned in the order of the module docs (planner and
+/// control only once a plant was found).
 struct Threads {
     status: Handle<StatsCollector>,
-    planner: Handle<()>,
-    control: Handle<()>,
+    planner: Option<Handle<()>>,
+    control: Option<Handle<()>>,
 }
 
 impl Threads {
-    /// Spawns status, planner and control; if one cannot start, stops and joins the
-    /// ones already running.
-    fn spawn(s: &Start) -> Result<Self, DaemonError> {
+    /// Spawns status, finds the plant, spawns planner and control; if one cannot
+    /// start, or the plant is refused, stops and joins the ones already running. A
+    /// stop (or `deadline`) before a plant is found leaves only the status thread.
+    fn spawn(s: &Start, deadline: Option<Instant>) -> Result<Self, DaemonError> {
         let validation = ValidationParams::default();
         let (tick_sink, planner_sink, collector) = stats_channels(&StatsConfig::default())?;
         let (events_tx, events_rx) = event_channel();
@@ -155,15 +161,43 @@ impl Threads {
             events: events_rx,
             status_rate_hz: s.settings.status_rate_hz,
             rate_hz: s.settings.rate_hz,
-            joints: s.algorithm.joints(),
             validation,
             started_ns: s.started_ns,
         };
         let status = spawn("status", s.shared, move || run_status_thread(status_setup))?;
+        let mut events_tx = events_tx;
+        let search = Search {
+            iceoryx2: s.iceoryx2,
+            names: s.names,
+            scenario: s.algorithm,
+            validation,
+            shared: s.shared,
+            deadline,
+        };
+        let algorithm = match find_plant(&search, &mut events_tx) {
+            Ok(Some(a)) => a,
+            Ok(None) => {
+                return Ok(Self {
+                    status,
+                    planner: None,
+                    control: None,
+                });
+            }
+            Err(e) => {
+                s.shared.request_stop();
+                drop((tick_sink, planner_sink));
+                let _ = join("status", status);
+                return Err(e);
+            }
+        };
+        s.shared.joint_count.store(
+            algorithm.joints() as u32,
+            std::sync::atomic::Ordering::Relaxed,
+        );
         let planner_setup = PlannerSetup {
             iceoryx2: s.iceoryx2.clone(),
             names: s.names.clone(),
-            algorithm: s.algorithm.clone(),
+            algorithm: algorithm.clone(),
             rate_hz: s.settings.planner_rate_hz,
             validation,
             plans: plan_tx,
@@ -185,9 +219,9 @@ impl Threads {
             names: s.names.clone(),
             rate_hz: s.settings.rate_hz,
             rt: s.rt.clone(),
-            algorithm: s.algorithm.clone(),
+            algorithm: algorithm.clone(),
             params: ControlParams {
-                joints: s.algorithm.joints(),
+                joints: algorithm.joints(),
                 dt_s: 1.0 / s.settings.rate_hz,
                 plant_timeout_ns: s.settings.plant_timeout_ns,
                 observation_stale_ns: s.settings.observation_stale_ns,
@@ -211,22 +245,23 @@ impl Threads {
         };
         Ok(Self {
             status,
-            planner,
-            control,
+            planner: Some(planner),
+            control: Some(control),
         })
     }
 
     /// Whether a thread has ended (a failing thread has asked for a stop).
     fn any_finished(&self) -> bool {
-        self.control.is_finished() || self.planner.is_finished() || self.status.is_finished()
+        let done = |h: &Option<Handle<()>>| h.as_ref().is_some_and(JoinHandle::is_finished);
+        done(&self.control) || done(&self.planner) || self.status.is_finished()
     }
 
     /// Joins the control thread, stops the CPU layout's keep-awake spinner, joins the
     /// planner and the status thread; returns the statistics.
     fn join(self, layout: ProcessLayout) -> Result<StatsCollector, DaemonError> {
-        let control = join("control", self.control);
+        let control = self.control.map_or(Ok(()), |h| join("control", h));
         drop(layout);
-        let planner = join("planner", self.planner);
+        let planner = self.planner.map_or(Ok(()), |h| join("planner", h));
         let collector = join("status", self.status)?;
         control?;
         planner?;
@@ -234,9 +269,8 @@ impl Threads {
     }
 }
 
-/// Sleeps until a stop is requested, `duration` has passed or a thread ended.
-fn wait_for_stop(shared: &Shared, threads: &Threads, duration: Option<Duration>) {
-    let deadline = duration.map(|d| Instant::now() + d);
+/// Sleeps until a stop is requested, `deadline` has passed or a thread ended.
+fn wait_for_stop(shared: &Shared, threads: &Threads, deadline: Option<Instant>) {
     while !shared.stopping() {
         if deadline.is_some_and(|d| Instant::now() >= d) {
             info!("duration reached");
@@ -261,6 +295,7 @@ pub fn run(
     let iox = iceoryx2_config(&names, settings.iceoryx2_config.as_deref())
         .map_err(|e| DaemonError::ipc("iceoryx2 config", e))?;
     let started_ns = monotonic_ns();
+    let deadline = duration.map(|d| Instant::now() + d);
     // CPU layout first: every thread spawned below inherits the main thread's
     // affinity; the control thread then pins itself to its own CPUs.
     let layout = ProcessLayout::start(
@@ -277,15 +312,18 @@ pub fn run(
             c.cleaned, c.failed, settings.prefix
         );
     }
-    let threads = Threads::spawn(&Start {
-        iceoryx2: &iox,
-        names: &names,
-        settings,
-        algorithm,
-        shared: &shared,
-        rt: layout.pin(&settings.rt),
-        started_ns,
-    })?;
+    let threads = Threads::spawn(
+        &Start {
+            iceoryx2: &iox,
+            names: &names,
+            settings,
+            algorithm,
+            shared: &shared,
+            rt: layout.pin(&settings.rt),
+            started_ns,
+        },
+        deadline,
+    )?;
     info!(
         "pursuitd {} running: prefix {:?}, scenario {}, {} Hz, pid {}",
         env!("CARGO_PKG_VERSION"),
@@ -294,7 +332,7 @@ pub fn run(
         settings.rate_hz,
         std::process::id()
     );
-    wait_for_stop(&shared, &threads, duration);
+    wait_for_stop(&shared, &threads, deadline);
     info!("stopping");
     let collector = threads.join(layout)?;
     let summary = collector.summary();

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use crate::config::ConfigError;
-use crate::scenario::ScenarioLoadError;
+use crate::scenario::{PlantMismatch, ScenarioLoadError};
 use crate::stats::StatsError;
 use pursuit_rt::timing::TimingError;
 
@@ -47,6 +47,9 @@ pub enum DaemonError {
         /// Thread name.
         thread: &'static str,
     },
+    /// The plant found cannot do the scenario's task (or cannot be modelled).
+    #[error("plant refused: {0}")]
+    PlantRefused(#[from] PlantMismatch),
     /// Writing a file failed.
     #[error("cannot write {}: {source}", path.display())]
     Write {

@@ -13,6 +13,7 @@
 //! | [`planner`] | the planner thread |
 //! | [`status`] | the stats/status thread: histograms, `DaemonStatus`, requests |
 //! | [`shared`] | atomics and events shared by the threads |
+//! | [`discover`] | finding the plant, fitting the arm model to its description |
 //! | [`daemon`] | start-up, threads, clean stop, files on exit |
 //!
 //! Rule for the control thread: nothing it calls per tick allocates, locks, logs or
@@ -24,6 +25,7 @@ pub mod cli;
 pub mod config;
 pub mod control;
 pub mod daemon;
+pub mod discover;
 mod error;
 pub mod planner;
 pub mod scenario;

@@ -26,6 +26,8 @@ pub struct Shared {
     pub hold_requested: AtomicBool,
     /// The daemon's phase, as `Phase as u32`.
     pub phase: AtomicU32,
+    /// Joints of the arm model: 0 until the plant is found (`crate::discover`).
+    pub joint_count: AtomicU32,
     /// `STATUS_PLANT_CONNECTED | STATUS_SCENE_CONNECTED` as they stand.
     pub connection_flags: AtomicU32,
     /// Chosen path C_k (0 = none yet).
@@ -61,6 +63,7 @@ impl Default for Shared {
             stop: AtomicBool::new(false),
             hold_requested: AtomicBool::new(false),
             phase: AtomicU32::new(Phase::Waiting as u32),
+            joint_count: AtomicU32::new(0),
             connection_flags: AtomicU32::new(0),
             path: AtomicU32::new(0),
             path_obstacle_id: AtomicU32::new(NO_OBSTACLE_ID),

@@ -51,8 +51,6 @@ pub struct StatusSetup {
     pub status_rate_hz: f64,
     /// Configured control rate, Hz.
     pub rate_hz: f64,
-    /// Joints of the arm model.
-    pub joints: usize,
     /// Acceptance ranges (control requests).
     pub validation: ValidationParams,
     /// When the daemon started, monotonic ns (older control requests are ignored).
@@ -79,6 +77,7 @@ pub fn fill_status(
 ) {
     let rl = Ordering::Relaxed;
     status.phase = shared.phase.load(rl);
+    status.joint_count = shared.joint_count.load(rl);
     status.flags = shared.connection_flags.load(rl) | rt_flags(shared.rt.get());
     status.path = shared.path.load(rl);
     status.path_obstacle_id = shared.path_obstacle_id.load(rl);
@@ -243,7 +242,6 @@ pub fn run_status_thread(mut s: StatusSetup) -> Result<StatsCollector, DaemonErr
     let mut state = StatusState {
         status: DaemonStatus {
             pid: std::process::id(),
-            joint_count: s.joints as u32,
             rate_hz: s.rate_hz,
             ..DaemonStatus::default()
         },

@@ -5,8 +5,9 @@ use iceoryx2::prelude::ZeroCopySend;
 use crate::wire::Reader;
 
 /// Wire protocol version; every header carries it and receivers refuse any other.
-/// Any change of a message layout, meaning or type name increments it.
-pub const PROTOCOL_VERSION: u32 = 1;
+/// Any change of a message layout, meaning or type name increments it. Version 2
+/// added the plant's description (`PlantDescription`, `{prefix}/plant_description`).
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// The first 24 bytes of every message.
 ///

@@ -14,6 +14,7 @@
 //! | [`scene_to_client`] | scene → client | [`GroundTruth`] (1696 B) | `{prefix}/ground_truth` |
 //! | [`daemon_to_client`] | daemon → client | [`DaemonStatus`] (680 B) | `{prefix}/status` |
 //! | [`client_to_daemon`] | client → daemon | [`ControlRequest`] (32 B) | `{prefix}/control` |
+//! | [`plant_description`] | plant → daemon | [`PlantDescription`] (448 B) | `{prefix}/plant_description` |
 //!
 //! Beside the messages, [`summary`] is the daemon's run summary file (`summary.json`,
 //! serde), read by clients.
@@ -47,6 +48,7 @@ pub mod daemon_to_plant;
 pub mod header;
 pub mod message;
 pub mod names;
+pub mod plant_description;
 pub mod plant_to_daemon;
 pub mod reject;
 pub mod scene_to_client;
@@ -63,6 +65,7 @@ pub use daemon_to_plant::{JointCommand, ValidJointCommand};
 pub use header::{Header, PROTOCOL_VERSION};
 pub use message::{MAX_JOINTS, MAX_OBSERVED_OBSTACLES, Message, bits};
 pub use names::{DEFAULT_PREFIX, PrefixError, ServiceNames, Topic};
+pub use plant_description::{PlantDescription, ValidPlantDescription};
 pub use plant_to_daemon::{CommandEcho, JointLimit, JointState, ValidJointState};
 pub use reject::{RejectReason, Rejection};
 pub use scene_to_client::{Evaluation, GroundTruth, TrueObstacle};

@@ -23,11 +23,13 @@ pub enum Topic {
     Status,
     /// Client → daemon, `ControlRequest`.
     Control,
+    /// Plant → daemon, `PlantDescription`.
+    PlantDescription,
 }
 
 impl Topic {
     /// Number of topics.
-    pub const COUNT: usize = 6;
+    pub const COUNT: usize = 7;
     /// Every topic.
     pub const ALL: [Topic; Self::COUNT] = [
         Self::JointState,
@@ -36,6 +38,7 @@ impl Topic {
         Self::GroundTruth,
         Self::Status,
         Self::Control,
+        Self::PlantDescription,
     ];
 
     /// The part after `{prefix}/`.
@@ -47,6 +50,7 @@ impl Topic {
             Self::GroundTruth => "ground_truth",
             Self::Status => "status",
             Self::Control => "control",
+            Self::PlantDescription => "plant_description",
         }
     }
 }
@@ -143,6 +147,7 @@ impl ServiceNames {
                 make(Topic::GroundTruth)?,
                 make(Topic::Status)?,
                 make(Topic::Control)?,
+                make(Topic::PlantDescription)?,
             ],
         })
     }
@@ -183,6 +188,10 @@ mod tests {
         assert_eq!(n.get(Topic::GroundTruth).as_str(), "pursuit/ground_truth");
         assert_eq!(n.get(Topic::Status).as_str(), "pursuit/status");
         assert_eq!(n.get(Topic::Control).as_str(), "pursuit/control");
+        assert_eq!(
+            n.get(Topic::PlantDescription).as_str(),
+            "pursuit/plant_description"
+        );
         assert_eq!(n.iceoryx2_prefix(), "pursuit_");
         for (i, t) in Topic::ALL.iter().enumerate() {
             assert_eq!(*t as usize, i);

@@ -245,7 +245,7 @@ mod tests {
         let e = check_header(&h, NOW, &p).expect_err("version 0");
         assert_eq!(
             e.to_string(),
-            "protocol version 0 from source 7, expected 1"
+            "protocol version 0 from source 7, expected 2"
         );
 
         let future = Header::new(7, 1, NOW + p.max_future_ns + 1);

@@ -33,6 +33,7 @@ struct Args {
 
 /// The arm: joint angles, velocities, the target, the limits.
 struct FirstOrderArm {
+    lengths_mm: [f64; MAX_JOINTS],
     limits: Limits,
     tau_s: f64,
     q: [f64; MAX_JOINTS],
@@ -41,6 +42,14 @@ struct FirstOrderArm {
 }
 
 impl Plant for FirstOrderArm {
+    fn name(&self) -> &str {
+        "first-order plant"
+    }
+
+    fn link_lengths_mm(&self) -> &[f64; MAX_JOINTS] {
+        &self.lengths_mm
+    }
+
     fn limits(&self) -> &Limits {
         &self.limits
     }
@@ -94,7 +103,10 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let mut q = [0.0; MAX_JOINTS];
     q[..n].copy_from_slice(&a.initial_rad);
     limits.check(&q)?;
+    let mut lengths_mm = [0.0; MAX_JOINTS];
+    lengths_mm[..n].copy_from_slice(&a.lengths_mm[..n]);
     let arm = FirstOrderArm {
+        lengths_mm,
         limits,
         tau_s: f64::from(args.tau_ms) / 1000.0,
         q,

@@ -23,8 +23,8 @@ use pursuit_interface::plant_to_daemon::{
 };
 use pursuit_interface::reject::REJECT_COUNTER_SLOTS;
 use pursuit_interface::{
-    Header, JointCommand, JointState, MAX_JOINTS, Rejection, SequenceTracker, ValidJointCommand,
-    ValidationParams, bits,
+    Header, JointCommand, JointState, MAX_JOINTS, PlantDescription, Rejection, SequenceTracker,
+    ValidJointCommand, ValidationParams, bits,
 };
 
 use crate::delay::DelayRing;
@@ -267,6 +267,24 @@ impl<P: Plant> Guarded<P> {
         });
     }
 
+    /// The plant's description to publish, with `header` (source, sequence, stamp):
+    /// its name, joints, link lengths and limits.
+    pub fn description(&self, header: Header) -> PlantDescription {
+        let l = self.plant.limits();
+        let n = l.joint_count.min(MAX_JOINTS);
+        let mut d = PlantDescription {
+            header,
+            joint_count: n as u32,
+            ..PlantDescription::default()
+        };
+        d.set_name(self.plant.name());
+        d.link_length_mm[..n].copy_from_slice(&self.plant.link_lengths_mm()[..n]);
+        d.position_min_rad[..n].copy_from_slice(&l.min_rad[..n]);
+        d.position_max_rad[..n].copy_from_slice(&l.max_rad[..n]);
+        d.velocity_max_rad_s[..n].copy_from_slice(&l.max_velocity_rad_s[..n]);
+        d
+    }
+
     /// The joint state to publish, with `header` (source, sequence, stamp).
     pub fn state(&self, header: Header) -> JointState {
         let l = self.plant.limits();
@@ -307,6 +325,12 @@ mod tests {
     }
 
     impl Plant for Ideal {
+        fn name(&self) -> &str {
+            "ideal"
+        }
+        fn link_lengths_mm(&self) -> &[f64; MAX_JOINTS] {
+            &[100.0; MAX_JOINTS]
+        }
         fn limits(&self) -> &Limits {
             &self.limits
         }

@@ -130,6 +130,15 @@ pub enum Target {
 /// target to its driver in `command` and reads its encoders in `step`. Nothing here
 /// may block for long, allocate or log per period.
 pub trait Plant {
+    /// The plant's name in its description (`docs/interface.md` 3.3): 1 to 32 bytes
+    /// of UTF-8 (longer names are cut), e.g. `"sim-plant arm8"`.
+    fn name(&self) -> &str;
+
+    /// Link lengths `l_1 .. l_n` of the planar arm, mm (fixed; entries at and above
+    /// the joint count are ignored). Published in the description, so the daemon
+    /// builds its arm model from them.
+    fn link_lengths_mm(&self) -> &[f64; MAX_JOINTS];
+
     /// The joints and their limits (fixed).
     fn limits(&self) -> &Limits;
 

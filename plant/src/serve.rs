@@ -11,14 +11,22 @@
 //! or logs per period: the first refusal of each reason and the first IPC error are
 //! logged once, the rest counted. On stop the plant holds and says so in a last
 //! state; dead nodes of the prefix are reclaimed at start and at the end.
+//!
+//! The plant's description (`docs/interface.md` 3.3) is checked at start (a plant
+//! whose own name, lengths or limits would be refused does not start), published
+//! before the first state and again every [`DESCRIPTION_PERIOD_NS`], so a daemon
+//! started later, or a restarted one, finds a fresh one.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use iceoryx2::prelude::{Config, ipc};
 use pursuit_interface::cleanup::reclaim_with;
+use pursuit_interface::plant_description::DESCRIPTION_PERIOD_NS;
 use pursuit_interface::reject::FirstOfKind;
 use pursuit_interface::transport::{self, InterfaceError};
-use pursuit_interface::{Header, JointCommand, JointState, ServiceNames};
+use pursuit_interface::{
+    Header, JointCommand, JointState, PlantDescription, Rejection, ServiceNames, ValidationParams,
+};
 use pursuit_rt::clock::monotonic_ns;
 use pursuit_rt::rt::{self, RtConfig, RtReport};
 use pursuit_rt::timing::{Periodic, TimingError};
@@ -35,6 +43,9 @@ pub enum PlantError {
     /// The rate the periodic sleeper refused.
     #[error("rate: {0}")]
     Rate(TimingError),
+    /// The plant's own description would be refused by a receiver.
+    #[error("the plant's description is not valid: {0}")]
+    Description(Rejection),
 }
 
 /// What a plant loop did.
@@ -107,6 +118,12 @@ impl<P: Plant> PlantLoop<P> {
             .map_err(PlantError::Interface)?;
         let states = transport::publisher::<_, JointState>(&node, &c.names)
             .map_err(PlantError::Interface)?;
+        let descriptions = transport::publisher::<_, PlantDescription>(&node, &c.names)
+            .map_err(PlantError::Interface)?;
+        let mut description = arm.description(Header::new(std::process::id(), 1, monotonic_ns()));
+        description
+            .validate(description.header.stamp_ns, &ValidationParams::default())
+            .map_err(PlantError::Description)?;
         let mut periodic = Periodic::new(c.rate_hz).map_err(PlantError::Rate)?;
         let rt = rt::apply(&c.rt);
         ready(&rt);
@@ -128,6 +145,15 @@ impl<P: Plant> PlantLoop<P> {
             report.states += 1;
         };
         let mut last_ns = monotonic_ns();
+        let mut describe = |report: &mut PlantReport, now: u64| {
+            description.header.sequence += 1;
+            description.header.stamp_ns = now;
+            if let Err(e) = descriptions.send(&description) {
+                ipc_error(node_name, &mut report.ipc_errors, &e);
+            }
+        };
+        describe(&mut report, last_ns);
+        let mut described_ns = last_ns;
         arm.step(last_ns, 0.0);
         send(&mut report, &arm.state(Header::new(pid, 1, last_ns)));
         periodic.start_at(last_ns + periodic.period_ns());
@@ -152,6 +178,10 @@ impl<P: Plant> PlantLoop<P> {
             arm.step(now, dt);
             let state = arm.state(Header::new(pid, report.states + 1, now));
             send(&mut report, &state);
+            if now.saturating_sub(described_ns) >= DESCRIPTION_PERIOD_NS {
+                describe(&mut report, now);
+                described_ns = now;
+            }
         }
         // Hold still and say so in a last state.
         arm.stop();
@@ -161,6 +191,7 @@ impl<P: Plant> PlantLoop<P> {
         reclaim_with(&node);
         drop(commands);
         drop(states);
+        drop(descriptions);
         drop(node);
         Ok(report)
     }

@@ -4,14 +4,15 @@
 Written from docs/interface.md only (sections 1-3 and 6): the iceoryx2 0.10.0 package
 from PyPI, ctypes structures with the documented layout and type names, the documented
 service settings, and the plant's duties of section 3.2 (validate each command, apply
-it clamped to the limits, hold on command silence, publish a JointState at a fixed rate).
+it clamped to the limits, hold on command silence, publish a JointState at a fixed rate)
+and 3.3 (publish its description: name, joints, link lengths, limits, every 100 ms).
 
 The arm is ideal: each period every joint moves towards its target by at most its speed
-limit times the period, and never leaves its limits. Its joints, initial angles and
-limits come from the `[arm]` table of a scenario file (default: fig12's).
+limit times the period, and never leaves its limits. Its link lengths, initial angles
+and limits come from the `[arm]` table of a scenario file (default: fig12's).
 
     python3 plants/python/plant.py [--prefix P] [--scenario FILE] [--rate-hz HZ]
-                                   [--watchdog-ms MS] [--duration S]
+                                   [--watchdog-ms MS] [--duration S] [--name NAME]
 
 Stops cleanly on SIGINT/SIGTERM (one last holding state, ports and node released).
 """
@@ -28,7 +29,9 @@ import tomllib
 import iceoryx2 as iox2
 
 MAX_JOINTS = 12
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
+PLANT_NAME_BYTES = 32
+DESCRIPTION_PERIOD_NS = 100_000_000  # 3.3: at least every 100 ms
 J = ctypes.c_double * MAX_JOINTS
 
 # JointState.flags (3.1)
@@ -93,17 +96,36 @@ class JointCommand(ctypes.Structure):
         return "pursuit::JointCommand"
 
 
+class PlantDescription(ctypes.Structure):
+    _fields_ = [
+        ("header", Header),
+        ("joint_count", ctypes.c_uint32),
+        ("flags", ctypes.c_uint32),
+        ("name", ctypes.c_uint8 * PLANT_NAME_BYTES),
+        ("link_length_mm", J),
+        ("position_min_rad", J),
+        ("position_max_rad", J),
+        ("velocity_max_rad_s", J),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "pursuit::PlantDescription"
+
+
 # Section 8: sizes and alignment.
 assert ctypes.sizeof(Header) == 24
 assert ctypes.sizeof(JointState) == 544 and ctypes.alignment(JointState) == 8
 assert ctypes.sizeof(JointCommand) == 224 and ctypes.alignment(JointCommand) == 8
+assert ctypes.sizeof(PlantDescription) == 448 and ctypes.alignment(PlantDescription) == 8
 
 
 class Arm:
     """The ideal arm and the plant's duties of section 3.2, without any I/O."""
 
-    def __init__(self, initial, lo, hi, vmax, watchdog_ns):
+    def __init__(self, initial, lengths, lo, hi, vmax, watchdog_ns):
         self.n = len(initial)
+        self.lengths = list(lengths)
         self.q = list(initial)
         self.v = [0.0] * self.n
         self.lo, self.hi, self.vmax = list(lo), list(hi), list(vmax)
@@ -216,6 +238,23 @@ class Arm:
             f |= COMMAND_REFUSED
         return f
 
+    def describe(self, d, name, sequence, stamp_ns):
+        """Writes the plant's description (3.3) into `d`."""
+        d.header.protocol_version = PROTOCOL_VERSION
+        d.header.source_id = os.getpid()
+        d.header.sequence = sequence
+        d.header.stamp_ns = stamp_ns
+        d.joint_count = self.n
+        d.flags = 0
+        raw = name.encode("utf-8")[:PLANT_NAME_BYTES]
+        for i in range(PLANT_NAME_BYTES):
+            d.name[i] = raw[i] if i < len(raw) else 0
+        for i in range(self.n):
+            d.link_length_mm[i] = self.lengths[i]
+            d.position_min_rad[i] = self.lo[i]
+            d.position_max_rad[i] = self.hi[i]
+            d.velocity_max_rad_s[i] = self.vmax[i]
+
     def fill(self, s, sequence, stamp_ns):
         """Writes the joint state (3.1) into `s`."""
         s.header.protocol_version = PROTOCOL_VERSION
@@ -236,13 +275,16 @@ class Arm:
 
 
 def arm_from_scenario(path, watchdog_ns):
-    """The `[arm]` table of a scenario file: initial angles, limits (defaults -2.9, 2.9, 2.0)."""
+    """The `[arm]` table of a scenario file: link lengths, initial angles, limits (defaults -2.9, 2.9, 2.0)."""
     with open(path, "rb") as f:
         arm = tomllib.load(f)["arm"]
     initial = arm["initial_rad"]
     n = len(initial)
     if not 1 <= n <= MAX_JOINTS:
         raise SystemExit(f"plant.py: {path}: arm.initial_rad has {n} joints, need 1..={MAX_JOINTS}")
+    lengths = arm["lengths_mm"]
+    if len(lengths) != n:
+        raise SystemExit(f"plant.py: {path}: arm.lengths_mm has {len(lengths)} links, arm.initial_rad {n}")
 
     def per_joint(key, default):
         v = arm.get(key, default)
@@ -250,6 +292,7 @@ def arm_from_scenario(path, watchdog_ns):
 
     return Arm(
         initial,
+        lengths,
         per_joint("joint_min_rad", -2.9),
         per_joint("joint_max_rad", 2.9),
         per_joint("max_velocity_rad_s", 2.0),
@@ -258,7 +301,7 @@ def arm_from_scenario(path, watchdog_ns):
 
 
 def open_ports(prefix):
-    """Node, JointState publisher and JointCommand subscriber with the settings of 1.2."""
+    """Node, JointState and PlantDescription publishers, JointCommand subscriber (settings of 1.2)."""
     cfg_file = os.path.join(REPO, "config", "iceoryx2.toml")
     if os.path.isfile(cfg_file):
         config = iox2.config.from_file(iox2.FilePath.new(cfg_file))
@@ -286,9 +329,12 @@ def open_ports(prefix):
 
     state_service = service("joint_state", JointState)
     command_service = service("joint_command", JointCommand)
+    description_service = service("plant_description", PlantDescription)
     publisher = state_service.publisher_builder().create()
+    describer = description_service.publisher_builder().create()
     subscriber = command_service.subscriber_builder().buffer_size(1).create()
-    return node, (state_service, command_service), publisher, subscriber
+    services = (state_service, command_service, description_service)
+    return node, services, (publisher, describer), subscriber
 
 
 def latest(subscriber):
@@ -314,11 +360,12 @@ def main():
     ap.add_argument("--rate-hz", type=float, default=1000.0, help="JointState rate, Hz [1000]")
     ap.add_argument("--watchdog-ms", type=float, default=10.0, help="command watchdog, ms [10]")
     ap.add_argument("--duration", type=float, default=None, help="exit after this many seconds")
+    ap.add_argument("--name", default="python plant", help="name in the description [python plant]")
     ap.add_argument(
         "--protocol-version",
         type=int,
         default=PROTOCOL_VERSION,
-        help="pretend to speak another protocol version (to see what a mismatched plant sees) [1]",
+        help="pretend to speak another protocol version (to see what a mismatched plant sees) [2]",
     )
     a = ap.parse_args()
     PROTOCOL_VERSION = a.protocol_version
@@ -338,16 +385,26 @@ def main():
 
     iox2.set_log_level_from_env_or(iox2.LogLevel.Warn)
     arm = arm_from_scenario(a.scenario, int(a.watchdog_ms * 1e6))
-    node, services, publisher, subscriber = open_ports(a.prefix)
+    if not 1 <= len(a.name.encode("utf-8")) <= PLANT_NAME_BYTES:
+        raise SystemExit(f"plant.py: --name {a.name!r}: 1 to {PLANT_NAME_BYTES} bytes of UTF-8")
+    node, services, (publisher, describer), subscriber = open_ports(a.prefix)
     print(
-        f"plant.py: prefix {a.prefix}, {arm.n} joints, {a.rate_hz:g} Hz, watchdog {a.watchdog_ms:g} ms",
+        f"plant.py: {a.name!r}, prefix {a.prefix}, {arm.n} joints, links {arm.lengths} mm, {a.rate_hz:g} Hz, watchdog {a.watchdog_ms:g} ms",
         file=sys.stderr,
     )
 
     period_ns = int(1e9 / a.rate_hz)
     state = JointState()
+    description = PlantDescription()
     sequence = 0
+    described = [0, 0]  # descriptions sent, stamp of the last
     logged = set()
+
+    def describe(now_ns):
+        described[0] += 1
+        described[1] = now_ns
+        arm.describe(description, a.name, described[0], now_ns)
+        describer.loan_uninit().write_payload(description).send()
 
     def publish(now_ns):
         nonlocal sequence
@@ -356,6 +413,7 @@ def main():
         publisher.loan_uninit().write_payload(state).send()
 
     last_ns = time.monotonic_ns()
+    describe(last_ns)  # before the first state (3.3)
     publish(last_ns)
     deadline = last_ns + period_ns
     end_ns = None if a.duration is None else last_ns + int(a.duration * 1e9)
@@ -378,10 +436,12 @@ def main():
         arm.step(now, (now - last_ns) / 1e9)
         last_ns = now
         publish(now)
+        if now - described[1] >= DESCRIPTION_PERIOD_NS:
+            describe(now)
 
     arm.stop()
     publish(time.monotonic_ns())
-    del subscriber, publisher, services
+    del subscriber, publisher, describer, services
     node.try_cleanup_dead_nodes()
     del node
     print(f"plant.py: stopped after {sequence} states, {arm.refused} commands refused", file=sys.stderr)

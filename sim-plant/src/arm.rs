@@ -44,8 +44,12 @@ pub type ArmCounters = pursuit_plant::Counters;
 /// Everything the arm needs, with units.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArmParams {
+    /// The name in the plant's description: `sim-plant {scenario}`.
+    pub name: String,
     /// Joints in use, 1..=12 (the scenario's `arm.lengths_mm` count; fig12: 6).
     pub joint_count: usize,
+    /// Link lengths, mm (the scenario's `arm.lengths_mm`).
+    pub lengths_mm: [f64; MAX_JOINTS],
     /// Initial joint angles, rad.
     pub initial_rad: [f64; MAX_JOINTS],
     /// Lower joint limits, rad. Typical -2.9.
@@ -77,7 +81,9 @@ impl ArmParams {
         let guard = GuardParams::new(cfg.watchdog_ms, cfg.transport_delay_ms, cfg.rate_hz);
         let limits = Limits::uniform(n, a.joint_min_rad, a.joint_max_rad, a.max_velocity_rad_s)?;
         let mut p = Self {
+            name: format!("sim-plant {}", s.name),
             joint_count: n,
+            lengths_mm: [0.0; MAX_JOINTS],
             initial_rad: [0.0; MAX_JOINTS],
             min_rad: limits.min_rad,
             max_rad: limits.max_rad,
@@ -89,6 +95,7 @@ impl ArmParams {
             validation: guard.validation,
         };
         p.initial_rad[..n].copy_from_slice(&a.initial_rad);
+        p.lengths_mm[..n].copy_from_slice(&a.lengths_mm);
         p.check()?;
         Ok(p)
     }
@@ -127,6 +134,8 @@ impl ArmParams {
 /// leave the limits.
 #[derive(Debug, Clone)]
 pub struct SimArm {
+    name: String,
+    lengths_mm: [f64; MAX_JOINTS],
     limits: Limits,
     lag_time_constant_s: f64,
     q: [f64; MAX_JOINTS],
@@ -138,6 +147,8 @@ impl SimArm {
     /// The arm of `p` at its initial angles, at rest, holding.
     pub fn new(p: &ArmParams) -> Self {
         Self {
+            name: p.name.clone(),
+            lengths_mm: p.lengths_mm,
             limits: p.limits(),
             lag_time_constant_s: p.lag_time_constant_s,
             q: p.initial_rad,
@@ -173,6 +184,14 @@ impl SimArm {
 }
 
 impl Plant for SimArm {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn link_lengths_mm(&self) -> &[f64; MAX_JOINTS] {
+        &self.lengths_mm
+    }
+
     fn limits(&self) -> &Limits {
         &self.limits
     }

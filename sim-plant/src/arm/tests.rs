@@ -19,7 +19,9 @@ fn params(lag_ms: f64, delay_ms: f64) -> ArmParams {
         transport_delay_ms: delay_ms,
     };
     let mut p = ArmParams {
+        name: "test arm".into(),
         joint_count: 3,
+        lengths_mm: [100.0; MAX_JOINTS],
         initial_rad: [0.0; MAX_JOINTS],
         min_rad: [0.0; MAX_JOINTS],
         max_rad: [0.0; MAX_JOINTS],

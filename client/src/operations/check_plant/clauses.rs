@@ -4,11 +4,12 @@
 use std::time::Duration;
 
 use anyhow::Result;
+use pursuit_interface::plant_description::DESCRIPTION_PERIOD_NS;
 use pursuit_interface::plant_to_daemon::{
     JOINT_STATE_COMMAND_REFUSED, JOINT_STATE_HOLDING_WATCHDOG, JOINT_STATE_POSITION_CLAMPED,
     JOINT_STATE_VELOCITY_CLAMPED,
 };
-use pursuit_interface::{JointState, MAX_JOINTS, ValidationParams};
+use pursuit_interface::{JointState, MAX_JOINTS, PlantDescription, ValidationParams};
 
 use super::probe::{Got, Probe};
 use super::{CheckParams, Clause};
@@ -211,6 +212,66 @@ pub fn count_and_limits(states: &[Got]) -> Clause {
         format!("first: {first_bad}")
     };
     c.verdict(bad == 0, bad as f64, detail)
+}
+
+/// Longest gap accepted between two descriptions: the documented 100 ms and one
+/// period of scheduling slack on a loaded machine, ms.
+pub const DESCRIPTION_GAP_MS: f64 = 150.0;
+
+/// Section 3.3: the plant publishes a valid description at least every 100 ms, and
+/// it agrees with its joint states (joint count and limits). Measured: the longest
+/// gap between two descriptions.
+pub fn description(got: &[(PlantDescription, u64)], arm: &Arm) -> Clause {
+    let mut c = Clause::new("description", "3.3", "ms max gap");
+    c.limit = format!(
+        "valid, same joints and limits as the states, every <= {} ms (+ slack: {DESCRIPTION_GAP_MS} ms)",
+        DESCRIPTION_PERIOD_NS / 1_000_000
+    );
+    let p = ValidationParams::default();
+    let Some((first, _)) = got.first() else {
+        return c.fail(
+            f64::NAN,
+            "no PlantDescription on {prefix}/plant_description (protocol version 2 requires one)"
+                .into(),
+        );
+    };
+    let mut gap_ms: f64 = 0.0;
+    for pair in got.windows(2) {
+        gap_ms = gap_ms.max((pair[1].1.saturating_sub(pair[0].1)) as f64 / 1e6);
+    }
+    let mut summary = String::new();
+    for (i, (d, at)) in got.iter().enumerate() {
+        let v = match d.validate(*at, &p) {
+            Ok(v) => v,
+            Err(e) => return c.fail(gap_ms, format!("description {i} refused: {e}")),
+        };
+        let n = v.joint_count;
+        let same = n == arm.n
+            && d.position_min_rad[..n] == arm.min[..n]
+            && d.position_max_rad[..n] == arm.max[..n]
+            && d.velocity_max_rad_s[..n] == arm.vmax[..n];
+        if !same {
+            return c.fail(
+                gap_ms,
+                format!(
+                    "description {i} ({n} joints) disagrees with the joint states ({} joints) on the joint count or limits",
+                    arm.n
+                ),
+            );
+        }
+        if i == 0 {
+            summary = format!(
+                "{:?}: {n} joints, links {:?} mm (reach {:.1} mm), protocol {}",
+                v.name(),
+                &v.link_length_mm[..n],
+                v.reach_mm(),
+                first.header.protocol_version
+            );
+        }
+    }
+    let passed = got.len() >= 2 && gap_ms <= DESCRIPTION_GAP_MS;
+    let detail = format!("{summary}; {} descriptions", got.len());
+    c.verdict(passed, gap_ms, detail)
 }
 
 /// A target `step` rad away from `from` on every joint, in the direction with room.

@@ -28,6 +28,9 @@ pub const DAEMON_WAIT: Duration = Duration::from_millis(350);
 pub const PLANT_WAIT: Duration = Duration::from_secs(3);
 /// Window over which the rate, stamps and limits are measured.
 pub const RATE_WINDOW: Duration = Duration::from_secs(1);
+/// Window over which the plant's descriptions are collected (at least three at the
+/// documented 100 ms).
+pub const DESCRIPTION_WINDOW: Duration = Duration::from_millis(350);
 
 /// `pursuit check-plant` arguments.
 #[derive(Debug, Clone, Args)]
@@ -180,6 +183,7 @@ pub fn check(args: &CheckPlantArgs) -> Result<Vec<Clause>> {
         clauses::rate(&window, &p),
         clauses::stamps_and_sequences(&window),
         clauses::count_and_limits(&window),
+        clauses::description(&probe.descriptions(DESCRIPTION_WINDOW)?, &arm),
     ];
     out.push(clauses::follows(&mut probe, &arm)?);
     out.push(clauses::holds(&mut probe, &arm, &p)?);

@@ -8,7 +8,8 @@ use anyhow::{Context, Result};
 use iceoryx2::prelude::{Node, ipc};
 use pursuit_interface::{
     DaemonStatus, Header, JointCommand, JointState, LatestPublisher, LatestSubscriber,
-    ServiceNames, ValidationParams, iceoryx2_config, open_node, publisher, subscriber,
+    PlantDescription, ServiceNames, ValidationParams, iceoryx2_config, open_node, publisher,
+    subscriber,
 };
 
 use crate::link::iceoryx2_config_file;
@@ -35,6 +36,7 @@ pub struct Probe {
     states: LatestSubscriber<ipc::Service, JointState>,
     commands: LatestPublisher<ipc::Service, JointCommand>,
     status: LatestSubscriber<ipc::Service, DaemonStatus>,
+    descriptions: LatestSubscriber<ipc::Service, PlantDescription>,
     pid: u32,
     sequence: u64,
     /// `(sequence, stamp_ns)` of every command sent, in order.
@@ -55,6 +57,7 @@ impl Probe {
             states: subscriber(&node, &names)?,
             commands: publisher(&node, &names)?,
             status: subscriber(&node, &names)?,
+            descriptions: subscriber(&node, &names)?,
             _node: node,
             pid: std::process::id(),
             sequence: 0,
@@ -78,6 +81,19 @@ impl Probe {
             std::thread::sleep(Duration::from_millis(10));
         }
         Ok(None)
+    }
+
+    /// Every plant description that arrives within `window`, with its receive time
+    /// (the one iceoryx2 keeps as history first, if any).
+    pub fn descriptions(&self, window: Duration) -> Result<Vec<(PlantDescription, u64)>> {
+        let mut out = Vec::new();
+        let t0 = Instant::now();
+        while t0.elapsed() < window {
+            self.descriptions
+                .for_each_new(|d| out.push((*d, monotonic_ns())))?;
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        Ok(out)
     }
 
     /// The newest joint state, if a new one arrived.

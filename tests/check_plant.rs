@@ -62,6 +62,8 @@ fn passes_against_sim_plant() {
         "refuses_nan",
         "clamps_limits",
         "refuses_wrong_version",
+        "refuses_future_stamp",
+        "holds_before_first_command",
     ] {
         assert!(
             names.iter().any(|n| n == want),

@@ -1,4 +1,4 @@
-//! The plant describes itself (`docs/interface.md` 3.3) and the daemon builds its
+//! The plant describes itself (`docs/interface.md` 3.7) and the daemon builds its
 //! arm model from the plant it finds: `pursuitd` with no scenario argument controls
 //! an 8-joint `sim-plant --scenario arm8` to a grasp, and refuses a 4-joint plant that
 //! cannot reach the scenario's object, naming the reach. Before protocol version 2 the

@@ -1,4 +1,4 @@
-//! Finding the plant before the control starts (`docs/interface.md` 3.3): the main
+//! Finding the plant before the control starts (`docs/interface.md` 3.7): the main
 //! thread reads `{prefix}/plant_description` until a valid description arrives, and
 //! fits the scenario's algorithm to the arm it describes ([`Algorithm::fit`]).
 //!

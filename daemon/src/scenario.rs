@@ -6,7 +6,7 @@
 //!
 //! The arm comes from the plant: [`Algorithm::fit`] replaces the scenario's link
 //! lengths and joint limits by the ones the plant describes (`docs/interface.md`
-//! 3.3), within the scenario's own joint limits.
+//! 3.7), within the scenario's own joint limits.
 
 use pursuit_core::arm::{ArmError, ArmModel, JointLimits};
 use pursuit_core::pipeline::{
@@ -97,7 +97,7 @@ pub enum PlantMismatch {
     /// A plant published joint states but no description, and its joint count is not
     /// the scenario's (so the daemon cannot know its link lengths).
     #[error(
-        "a plant (source {source_id}) publishes {joints}-joint states but no description on {{prefix}}/plant_description within {waited_ms} ms; scenario {scenario}'s arm has {scenario_joints} joints, so its link lengths are unknown (a plant of protocol version 2 publishes its description: docs/interface.md 3.3)"
+        "a plant (source {source_id}) publishes {joints}-joint states but no description on {{prefix}}/plant_description within {waited_ms} ms; scenario {scenario}'s arm has {scenario_joints} joints, so its link lengths are unknown (a plant of protocol version 2 publishes its description: docs/interface.md 3.7)"
     )]
     NoDescription {
         /// The plant's `source_id`.

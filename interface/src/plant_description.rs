@@ -3,7 +3,7 @@
 //!
 //! What the arm is: its name, joint count, link lengths, joint limits and speed
 //! limits; the protocol version is the header's. The daemon builds its arm model from
-//! it (`docs/interface.md` 3.3), so the same daemon controls a 6-joint or an 8-joint
+//! it (`docs/interface.md` 3.7), so the same daemon controls a 6-joint or an 8-joint
 //! plant without being told.
 
 use iceoryx2::prelude::ZeroCopySend;

@@ -130,7 +130,7 @@ pub enum Target {
 /// target to its driver in `command` and reads its encoders in `step`. Nothing here
 /// may block for long, allocate or log per period.
 pub trait Plant {
-    /// The plant's name in its description (`docs/interface.md` 3.3): 1 to 32 bytes
+    /// The plant's name in its description (`docs/interface.md` 3.7): 1 to 32 bytes
     /// of UTF-8 (longer names are cut), e.g. `"sim-plant arm8"`.
     fn name(&self) -> &str;
 

@@ -12,7 +12,7 @@
 //! logged once, the rest counted. On stop the plant holds and says so in a last
 //! state; dead nodes of the prefix are reclaimed at start and at the end.
 //!
-//! The plant's description (`docs/interface.md` 3.3) is checked at start (a plant
+//! The plant's description (`docs/interface.md` 3.7) is checked at start (a plant
 //! whose own name, lengths or limits would be refused does not start), published
 //! before the first state and again every [`DESCRIPTION_PERIOD_NS`], so a daemon
 //! started later, or a restarted one, finds a fresh one.

@@ -5,7 +5,7 @@ Written from docs/interface.md only (sections 1-3 and 6): the iceoryx2 0.10.0 pa
 from PyPI, ctypes structures with the documented layout and type names, the documented
 service settings, and the plant's duties of section 3.2 (validate each command, apply
 it clamped to the limits, hold on command silence, publish a JointState at a fixed rate)
-and 3.3 (publish its description: name, joints, link lengths, limits, every 100 ms).
+and 3.7 (publish its description: name, joints, link lengths, limits, every 100 ms).
 
 The arm is ideal: each period every joint moves towards its target by at most its speed
 limit times the period, and never leaves its limits. Its link lengths, initial angles
@@ -31,7 +31,7 @@ import iceoryx2 as iox2
 MAX_JOINTS = 12
 PROTOCOL_VERSION = 2
 PLANT_NAME_BYTES = 32
-DESCRIPTION_PERIOD_NS = 100_000_000  # 3.3: at least every 100 ms
+DESCRIPTION_PERIOD_NS = 100_000_000  # 3.7: at least every 100 ms
 J = ctypes.c_double * MAX_JOINTS
 
 # JointState.flags (3.1)
@@ -239,7 +239,7 @@ class Arm:
         return f
 
     def describe(self, d, name, sequence, stamp_ns):
-        """Writes the plant's description (3.3) into `d`."""
+        """Writes the plant's description (3.7) into `d`."""
         d.header.protocol_version = PROTOCOL_VERSION
         d.header.source_id = os.getpid()
         d.header.sequence = sequence
@@ -413,7 +413,7 @@ def main():
         publisher.loan_uninit().write_payload(state).send()
 
     last_ns = time.monotonic_ns()
-    describe(last_ns)  # before the first state (3.3)
+    describe(last_ns)  # before the first state (3.7)
     publish(last_ns)
     deadline = last_ns + period_ns
     end_ns = None if a.duration is None else last_ns + int(a.duration * 1e9)

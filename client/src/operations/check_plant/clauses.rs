@@ -218,11 +218,11 @@ pub fn count_and_limits(states: &[Got]) -> Clause {
 /// period of scheduling slack on a loaded machine, ms.
 pub const DESCRIPTION_GAP_MS: f64 = 150.0;
 
-/// Section 3.3: the plant publishes a valid description at least every 100 ms, and
+/// Section 3.7: the plant publishes a valid description at least every 100 ms, and
 /// it agrees with its joint states (joint count and limits). Measured: the longest
 /// gap between two descriptions.
 pub fn description(got: &[(PlantDescription, u64)], arm: &Arm) -> Clause {
-    let mut c = Clause::new("description", "3.3", "ms max gap");
+    let mut c = Clause::new("description", "3.7", "ms max gap");
     c.limit = format!(
         "valid, same joints and limits as the states, every <= {} ms (+ slack: {DESCRIPTION_GAP_MS} ms)",
         DESCRIPTION_PERIOD_NS / 1_000_000
@@ -521,6 +521,62 @@ pub fn refuses_wrong_version(probe: &mut Probe, arm: &Arm) -> Result<Clause> {
     };
     let prefix = format!("version {version} commands; ");
     refusal_clause(probe, arm, c, &prefix, other, true)
+}
+
+/// How far ahead of the clock the `refuses_future_stamp` commands are stamped: well
+/// beyond the 1 ms tolerance of 2.2, ns.
+pub const FUTURE_LEAD_NS: u64 = 5_000_000;
+
+/// §2.2, §3.2 (1): commands stamped 5 ms ahead of the clock (beyond the 1 ms
+/// tolerance) toward an offset: refused, counted, flagged, no motion.
+pub fn refuses_future_stamp(probe: &mut Probe, arm: &Arm) -> Result<Clause> {
+    let c = Clause::new("refuses_future_stamp", "2.2, 3.2 (1)", "commands_refused");
+    let ahead = |pr: &mut Probe, here: &[f64]| {
+        let t = offset_target(arm, here, 0.1);
+        let mut cmd = pr.command(arm.count(), &t, &vec![0.0; here.len()]);
+        cmd.header.stamp_ns += FUTURE_LEAD_NS;
+        cmd
+    };
+    let prefix = format!("commands stamped {} ms ahead; ", FUTURE_LEAD_NS / 1_000_000);
+    refusal_clause(probe, arm, c, &prefix, ahead, true)
+}
+
+/// §3.2 (3): before its first command a plant holds still with `HOLDING_WATCHDOG`.
+/// Judged on the states of the first window, when none echoes a command yet (a plant
+/// commanded before, e.g. by an earlier check, cannot show it: restart it).
+pub fn holds_before_first_command(states: &[Got]) -> Clause {
+    let mut c = Clause::new(
+        "holds_before_first_command",
+        "3.2 (3)",
+        "states not holding",
+    );
+    c.limit = "0 (HOLDING_WATCHDOG set, velocity 0, while no command was applied)".into();
+    let fresh: Vec<&Got> = states
+        .iter()
+        .filter(|g| g.state.last_command_sequence == 0)
+        .collect();
+    if fresh.is_empty() {
+        let passed = !states.is_empty();
+        return c.verdict(
+            passed,
+            0.0,
+            "not observable: the plant has applied a command before (restart it to check this clause)".into(),
+        );
+    }
+    let n = (states[0].state.joint_count as usize).min(MAX_JOINTS);
+    let bad = fresh
+        .iter()
+        .filter(|g| {
+            g.state.flags & JOINT_STATE_HOLDING_WATCHDOG == 0
+                || g.state.velocity_rad_s[..n].iter().any(|v| *v != 0.0)
+        })
+        .count();
+    let detail = format!(
+        "{} of {} states before any command lack HOLDING_WATCHDOG or report motion",
+        bad,
+        fresh.len()
+    );
+    c.verdict(bad == 0, bad as f64, detail)
 }
 
 /// §3.2 item 2: a target beyond the nearest limit with feedforward beyond the speed

@@ -183,6 +183,7 @@ pub fn check(args: &CheckPlantArgs) -> Result<Vec<Clause>> {
         clauses::rate(&window, &p),
         clauses::stamps_and_sequences(&window),
         clauses::count_and_limits(&window),
+        clauses::holds_before_first_command(&window),
         clauses::description(&probe.descriptions(DESCRIPTION_WINDOW)?, &arm),
     ];
     out.push(clauses::follows(&mut probe, &arm)?);
@@ -190,6 +191,7 @@ pub fn check(args: &CheckPlantArgs) -> Result<Vec<Clause>> {
     out.push(clauses::refuses_nan(&mut probe, &arm)?);
     out.push(clauses::clamps(&mut probe, &arm)?);
     out.push(clauses::refuses_wrong_version(&mut probe, &arm)?);
+    out.push(clauses::refuses_future_stamp(&mut probe, &arm)?);
     Ok(out)
 }
 

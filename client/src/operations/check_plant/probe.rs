@@ -84,14 +84,16 @@ impl Probe {
     }
 
     /// Every plant description that arrives within `window`, with its receive time
-    /// (the one iceoryx2 keeps as history first, if any).
-    pub fn descriptions(&self, window: Duration) -> Result<Vec<(PlantDescription, u64)>> {
+    /// (the one iceoryx2 keeps as history first, if any). Keeps polling the joint
+    /// states meanwhile, so the next clause starts from a fresh one.
+    pub fn descriptions(&mut self, window: Duration) -> Result<Vec<(PlantDescription, u64)>> {
         let mut out = Vec::new();
         let t0 = Instant::now();
         while t0.elapsed() < window {
             self.descriptions
                 .for_each_new(|d| out.push((*d, monotonic_ns())))?;
-            std::thread::sleep(Duration::from_millis(1));
+            self.poll()?;
+            std::thread::sleep(POLL_PAUSE);
         }
         Ok(out)
     }

@@ -8,6 +8,12 @@
 //! | `trajectory.csv` | 100 Hz samples: time, phase, path, joints, end-effector, object, errors, clearance |
 //! | `path.svg`, `errors.svg`, `latency.svg` | figures |
 //! | `pursuitd.log`, `sim-plant.log` | the children's stdout and stderr |
+//! | `plant.log` | with `--plant CMD`: the plant command's stdout and stderr |
+//!
+//! `--plant 'CMD ARGS'` runs any plant command in place of sim-plant's arm half:
+//! sim-plant then runs with `--no-arm` (the scene only), the command runs through
+//! `sh -c` with `{prefix}` replaced by the prefix (or `--prefix P` appended when it
+//! has no `{prefix}`), and the daemon takes its arm from the plant's description.
 //! | `stats/` | the daemon's histogram files (its `--stats-dir`) |
 
 pub mod dir;
@@ -85,6 +91,24 @@ pub struct RunArgs {
     /// How long each child may take to exit after SIGINT before SIGKILL, s.
     #[arg(long, value_name = "S", default_value_t = 5.0)]
     pub stop_timeout: f64,
+    /// Run this plant command in place of sim-plant's arm half (sim-plant keeps the
+    /// scene), e.g. `--plant '.venv-plant/bin/python plants/python/plant.py'`. Run by
+    /// `sh -c`; `{prefix}` is replaced by the prefix, else `--prefix P` is appended.
+    #[arg(long, value_name = "CMD ARGS", conflicts_with = "attach")]
+    pub plant: Option<String>,
+}
+
+/// The shell command line of `--plant CMD` under `prefix`: `{prefix}` replaced, or
+/// `--prefix P` appended. `exec` so the plant itself receives the stop signal.
+pub fn plant_command(cmd: &str, prefix: &str) -> Result<String> {
+    let cmd = cmd.trim();
+    anyhow::ensure!(!cmd.is_empty(), "--plant: the command is empty");
+    let line = if cmd.contains("{prefix}") {
+        cmd.replace("{prefix}", prefix)
+    } else {
+        format!("{cmd} --prefix {prefix}")
+    };
+    Ok(format!("exec {line}"))
 }
 
 fn seconds(name: &str, v: f64) -> Result<Duration> {
@@ -264,6 +288,9 @@ impl Plan {
         );
         let connect_timeout = seconds("--connect-timeout", args.connect_timeout)?;
         let stop_timeout = seconds("--stop-timeout", args.stop_timeout)?;
+        if let Some(cmd) = &args.plant {
+            plant_command(cmd, &args.prefix)?;
+        }
         let arm = ArmModel::new(&scenario.arm.lengths_mm)
             .with_context(|| format!("scenario {}: arm.lengths_mm", scenario.name))?;
         let bins = if args.attach {
@@ -328,16 +355,58 @@ fn start_or_attach(
         &plan.stats_dir,
         plan.duration_s,
     );
-    let kids = vec![
-        Child::spawn(daemon, &da, &plan.run_dir.join("pursuitd.log"))?,
-        Child::spawn(plant, &pa, &plan.run_dir.join("sim-plant.log"))?,
-    ];
+    let mut kids = vec![Child::spawn(
+        daemon,
+        &da,
+        &plan.run_dir.join("pursuitd.log"),
+    )?];
+    let Some(cmd) = &args.plant else {
+        kids.push(Child::spawn(
+            plant,
+            &pa,
+            &plan.run_dir.join("sim-plant.log"),
+        )?);
+        progress.note(&format!(
+            "started {} (pid {}) and {} (pid {}), prefix {}, logs in {}",
+            DAEMON_BIN,
+            kids[0].pid(),
+            PLANT_BIN,
+            kids[1].pid(),
+            args.prefix,
+            plan.run_dir.display()
+        ));
+        return Ok(kids);
+    };
+    // The scene from sim-plant, the arm from the plant command.
+    let scene_args: Vec<String> = pa.into_iter().chain(["--no-arm".to_string()]).collect();
+    let line = plant_command(cmd, &args.prefix)?;
+    let sh = std::path::Path::new("/bin/sh");
+    let started =
+        Child::spawn(plant, &scene_args, &plan.run_dir.join("sim-plant.log")).and_then(|scene| {
+            kids.push(scene);
+            Child::spawn(
+                sh,
+                &["-c".into(), line.clone()],
+                &plan.run_dir.join("plant.log"),
+            )
+        });
+    match started {
+        Ok(p) => kids.push(p),
+        Err(e) => {
+            for k in &mut kids {
+                let _ = k.stop(plan.stop_timeout);
+            }
+            return Err(e.context(format!("--plant {cmd:?}")));
+        }
+    }
     progress.note(&format!(
-        "started {} (pid {}) and {} (pid {}), prefix {}, logs in {}",
+        "started {} (pid {}), {} --no-arm (pid {}) and the plant `{}` (pid {}), prefix {}, logs in {}",
         DAEMON_BIN,
         kids[0].pid(),
         PLANT_BIN,
         kids[1].pid(),
+        line.trim_start_matches("exec "),
+        kids[2].pid(),
         args.prefix,
         plan.run_dir.display()
     ));
@@ -535,7 +604,10 @@ pub fn execute(args: &RunArgs) -> Result<()> {
             .first()
             .map(Child::pid)
             .or(last.status.as_ref().map(|s| s.pid)),
-        plant_pid: kids.get(1).map(Child::pid).or(last.plant_pid),
+        plant_pid: kids
+            .get(if args.plant.is_some() { 2 } else { 1 })
+            .map(Child::pid)
+            .or(last.plant_pid),
         status: last.status,
         truth: last.truth,
         stops,

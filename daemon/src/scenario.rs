@@ -397,4 +397,17 @@ mod tests {
             .expect_err("2 joints");
         assert!(matches!(e, PlantMismatch::Arm { .. }), "{e}");
     }
+
+    #[test]
+    fn fit_to_the_scenarios_own_arm_changes_nothing() {
+        let s = load_scenario(builtin::DEFAULT, &[]).expect("fig12");
+        let a = Algorithm::from_scenario(&s, 0.001).expect("algorithm");
+        let same = a
+            .fit(&description(&[150.0; 6], -2.9, 2.9))
+            .expect("fig12's arm");
+        assert_eq!(same.arm, a.arm);
+        assert_eq!(same.jacobian_arm, a.jacobian_arm);
+        assert_eq!(same.limits, a.limits);
+        assert_eq!(format!("{:?}", same.pipeline), format!("{:?}", a.pipeline));
+    }
 }

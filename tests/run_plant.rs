@@ -1,6 +1,7 @@
 //! `pursuit run --plant 'CMD ARGS'`: the plant library's example
-//! (`plant/examples/first_order_plant.rs`) runs in place of sim-plant's arm half,
-//! sim-plant keeps the scene (`--no-arm`), and the run grasps in fig12 with the same
+//! (`plant/examples/first_order_plant.rs`, here as the 8-joint arm of `arm8`) runs in
+//! place of sim-plant's arm half, sim-plant keeps the scene (`--no-arm`), the daemon
+//! takes the arm from the example's description, and the run grasps with the same
 //! summary and run directory as a sim-plant run, plus the plant's log.
 
 mod common;
@@ -16,11 +17,16 @@ fn run_with_a_plant_command_grasps_and_writes_the_run_directory() {
         example.display()
     );
     // `{prefix}` is replaced by the run's prefix.
-    let cmd = format!("{} --tau-ms 20 --prefix {{prefix}}", example.display());
+    let cmd = format!(
+        "{} --scenario arm8 --tau-ms 20 --prefix {{prefix}}",
+        example.display()
+    );
     let out = dir.join("run");
     let (status, stdout, stderr) = common::pursuit(&[
         "run",
         "--json",
+        "--scenario",
+        "arm8",
         "--prefix",
         &prefix,
         "--plant",
@@ -33,7 +39,7 @@ fn run_with_a_plant_command_grasps_and_writes_the_run_directory() {
         status.success(),
         "pursuit run --plant failed: {stderr}\nplant log:\n{plant_log}"
     );
-    let (v, t) = common::run_grasped(&stdout, "fig12");
+    let (v, t) = common::run_grasped(&stdout, "arm8");
     for f in [
         "summary.json",
         "trajectory.csv",
@@ -49,7 +55,7 @@ fn run_with_a_plant_command_grasps_and_writes_the_run_directory() {
     );
     let daemon_log = common::log_text(&out.join("pursuitd.log"));
     assert!(
-        daemon_log.contains("plant \"first-order plant\""),
+        daemon_log.contains("plant \"first-order plant\"") && daemon_log.contains("8 joints"),
         "the daemon took the example's description: {daemon_log}"
     );
     assert!(

@@ -322,7 +322,7 @@ mod tests {
         };
         assert_eq!(
             r.to_string(),
-            "protocol version 0 from source 7, expected 2"
+            "protocol version 0 from source 7, expected 1"
         );
         assert_eq!(r.reason(), RejectReason::ProtocolVersion);
     }

@@ -222,7 +222,7 @@ fn nan_wrong_version_and_old_sequences_are_refused_and_the_previous_command_hold
         Err(RejectReason::NotFinite)
     );
     bad = cmd(seq, now, [0.0, 0.1, 0.2]);
-    bad.header.protocol_version = 2;
+    bad.header.protocol_version = pursuit_interface::PROTOCOL_VERSION + 1;
     assert_eq!(
         arm.offer(now, &bad).map_err(|e| e.reason()),
         Err(RejectReason::ProtocolVersion)

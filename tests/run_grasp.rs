@@ -1,7 +1,9 @@
 //! `pursuit run` on the default scenario (fig12), three real processes over
 //! iceoryx2: the object is grasped with no collision, on the same path and within
-//! 0.5 s of `pursuit reproduce synthetic`; every latency has samples and its
-//! percentiles in order (p50 <= p99 <= p99.9 <= max).
+//! 0.5 s of `pursuit simulate` on the same scenario (the offline loop of the same
+//! algorithm: the scenario's avoidance, re-planning and motion planning; `pursuit
+//! reproduce synthetic` runs the paper's method instead); every latency has samples
+//! and its percentiles in order (p50 <= p99 <= p99.9 <= max).
 
 mod common;
 
@@ -21,14 +23,12 @@ fn run_grasps_like_the_offline_reproduction() {
     let v: serde_json::Value =
         serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("run --json: {e}: {stdout}"));
 
-    let offline = pursuit_client::reproduction::synthetic::rows().expect("offline rows");
-    let want = offline
-        .iter()
-        .find(|r| r.prediction)
-        .expect("row with prediction");
-    let want_t = want.result.t_grasp_s.expect("offline grasp");
-    let want_path =
-        pursuit_client::reproduction::synthetic::path_name(&want.result).expect("offline path");
+    let scenario = pursuit_client::scenarios::load(pursuit_client::scenarios::DEFAULT, &[])
+        .expect("default scenario");
+    let offline = pursuit_client::score::scene::run(&scenario).expect("simulate");
+    let want = pursuit_client::score::scene::summary(&offline);
+    let want_t = want.t_grasp_s.expect("offline grasp");
+    let want_path = want.path.clone().expect("offline path");
 
     assert_eq!(v["grasped"], true, "not grasped: {v}");
     let t = v["t_grasp_s"].as_f64().expect("t_grasp_s");

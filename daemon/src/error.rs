@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use crate::config::ConfigError;
-use crate::scenario::ScenarioLoadError;
+use crate::scenario::{PlantMismatch, ScenarioLoadError};
 use crate::stats::StatsError;
 use pursuit_rt::timing::TimingError;
 
@@ -74,6 +74,9 @@ pub enum DaemonError {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// The plant found cannot do the scenario's task (or cannot be modelled).
+    #[error("plant refused: {0}")]
+    PlantRefused(#[from] PlantMismatch),
     /// Writing a file failed.
     #[error("cannot write {}: {source}", path.display())]
     Write {

@@ -49,6 +49,7 @@ pub const fn service_buffer_size(topic: Topic) -> usize {
         Topic::Observation | Topic::GroundTruth => 64,
         Topic::Status => 32,
         Topic::Control => 8,
+        Topic::PlantDescription => 8,
     }
 }
 

@@ -19,7 +19,7 @@ use iceoryx2::prelude::{Config, ipc};
 use pursuit_core::arm::ArmModel;
 use pursuit_interface::{
     ControlRequest, DaemonStatus, GroundTruth, InterfaceError, JointCommand, JointState, Message,
-    Observation, ServiceNames, Topic, open_node,
+    Observation, PlantDescription, ServiceNames, Topic, open_node,
 };
 
 use crate::clock::{monotonic_ns, unix_ns};
@@ -85,7 +85,7 @@ impl Progress {
 /// How often [`record`] reports progress.
 pub const PROGRESS_EVERY: Duration = Duration::from_secs(5);
 
-/// The six taps.
+/// The seven taps.
 struct Taps {
     joint_state: Tap<JointState>,
     joint_command: Tap<JointCommand>,
@@ -93,6 +93,7 @@ struct Taps {
     ground_truth: Tap<GroundTruth>,
     status: Tap<DaemonStatus>,
     control: Tap<ControlRequest>,
+    plant_description: Tap<PlantDescription>,
 }
 
 fn counts<T: Message>(t: &Tap<T>) -> (Topic, ChannelCounts) {
@@ -117,6 +118,7 @@ impl Taps {
             counts(&self.ground_truth),
             counts(&self.status),
             counts(&self.control),
+            counts(&self.plant_description),
         ]
     }
 }
@@ -190,7 +192,8 @@ fn poll(taps: &mut Taps, sink: &mut Sink<'_>) -> Result<(), RecordError> {
         let v = s.derived.offer_observation(now, m);
         s.errors(v);
     })?;
-    drain(&mut taps.control, sink, |_, _| {})
+    drain(&mut taps.control, sink, |_, _| {})?;
+    drain(&mut taps.plant_description, sink, |_, _| {})
 }
 
 /// The session metadata of a recording.
@@ -252,6 +255,7 @@ pub fn record(
         ground_truth: Tap::open(&node, names)?,
         status: Tap::open(&node, names)?,
         control: Tap::open(&node, names)?,
+        plant_description: Tap::open(&node, names)?,
     };
     let mut file = Recording::create(&plan.out, session_metadata(names, plan, &taps.counts()))?;
     let mut derived = Derived::new(plan.arm);

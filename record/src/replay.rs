@@ -23,7 +23,8 @@ use std::time::Duration;
 use iceoryx2::prelude::{Config, Node, ipc};
 use pursuit_interface::{
     ControlRequest, DaemonStatus, GroundTruth, InterfaceError, JointCommand, JointState,
-    LatestPublisher, Message, Observation, ServiceNames, Topic, open_node, publisher,
+    LatestPublisher, Message, Observation, PlantDescription, ServiceNames, Topic, open_node,
+    publisher,
 };
 
 use crate::clock::monotonic_ns;
@@ -360,6 +361,7 @@ struct Publishers {
     ground_truth: Option<LatestPublisher<ipc::Service, GroundTruth>>,
     status: Option<LatestPublisher<ipc::Service, DaemonStatus>>,
     control: Option<LatestPublisher<ipc::Service, ControlRequest>>,
+    plant_description: Option<LatestPublisher<ipc::Service, PlantDescription>>,
 }
 
 fn open_if<T: Message>(
@@ -397,6 +399,7 @@ impl Publishers {
             ground_truth: open_if(node, names, topics)?,
             status: open_if(node, names, topics)?,
             control: open_if(node, names, topics)?,
+            plant_description: open_if(node, names, topics)?,
         })
     }
 
@@ -408,6 +411,7 @@ impl Publishers {
             Topic::GroundTruth => send(self.ground_truth.as_ref(), bytes),
             Topic::Status => send(self.status.as_ref(), bytes),
             Topic::Control => send(self.control.as_ref(), bytes),
+            Topic::PlantDescription => send(self.plant_description.as_ref(), bytes),
         }
     }
 }

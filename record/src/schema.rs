@@ -23,7 +23,7 @@
 
 use pursuit_interface::{
     ControlRequest, DaemonStatus, Evaluation, GroundTruth, Header, JointCommand, JointState,
-    LatencySummary, Observation, ObservedObstacle, Topic, TrueObstacle,
+    LatencySummary, Observation, ObservedObstacle, PlantDescription, Topic, TrueObstacle,
 };
 
 #[cfg(target_endian = "big")]
@@ -370,6 +370,11 @@ wire_message!(DaemonStatus = "pursuit/DaemonStatus" {
     rejected, latency, last_error, path_changes, blocked_ns,
 });
 
+wire_message!(PlantDescription = "pursuit/PlantDescription" {
+    header, joint_count, flags, name, link_length_mm, position_min_rad, position_max_rad,
+    velocity_max_rad_s,
+});
+
 wire_message!(ControlRequest = "pursuit/ControlRequest" {
     header, command, flags,
 });
@@ -383,6 +388,7 @@ pub fn topic_schema(topic: Topic) -> MessageSchema {
         Topic::GroundTruth => GroundTruth::schema(),
         Topic::Status => DaemonStatus::schema(),
         Topic::Control => ControlRequest::schema(),
+        Topic::PlantDescription => PlantDescription::schema(),
     }
 }
 
@@ -396,6 +402,7 @@ pub fn type_name(topic: Topic) -> &'static str {
         Topic::GroundTruth => "pursuit::GroundTruth",
         Topic::Status => "pursuit::DaemonStatus",
         Topic::Control => "pursuit::ControlRequest",
+        Topic::PlantDescription => "pursuit::PlantDescription",
     }
 }
 

@@ -19,7 +19,9 @@ fn params(lag_ms: f64, delay_ms: f64) -> ArmParams {
         transport_delay_ms: delay_ms,
     };
     let mut p = ArmParams {
+        name: "test arm".into(),
         joint_count: 3,
+        lengths_mm: [100.0; MAX_JOINTS],
         initial_rad: [0.0; MAX_JOINTS],
         min_rad: [0.0; MAX_JOINTS],
         max_rad: [0.0; MAX_JOINTS],
@@ -220,7 +222,7 @@ fn nan_wrong_version_and_old_sequences_are_refused_and_the_previous_command_hold
         Err(RejectReason::NotFinite)
     );
     bad = cmd(seq, now, [0.0, 0.1, 0.2]);
-    bad.header.protocol_version = 2;
+    bad.header.protocol_version = pursuit_interface::PROTOCOL_VERSION + 1;
     assert_eq!(
         arm.offer(now, &bad).map_err(|e| e.reason()),
         Err(RejectReason::ProtocolVersion)

@@ -536,7 +536,12 @@ impl ControlLogic {
                     let g = self.guidance.tick(t, &plant.q, self.p.dt_s);
                     let usable = g.command.iter().all(|x| x.is_finite())
                         && g.velocity.iter().all(|x| x.is_finite());
-                    let (pos, vel) = if usable {
+                    let (pos, vel) = if self.scene_stale {
+                        // Nothing fresh to avoid or to follow: stand still where the
+                        // arm is (a client's hold with a fresh scene still lets the
+                        // constraints move the arm out of an obstacle's way).
+                        (plant.q, Joints::zeros())
+                    } else if usable {
                         (g.command, g.velocity)
                     } else {
                         self.events.push(&self.shared, Event::UnusableCommand);

@@ -24,7 +24,7 @@
 //!   "ipc":     { "iceoryx2": {"p50_us", "p99_us", "p999_us", "max_us"}, "uds": {..}, "udp": {..},
 //!                "floor": {..}, "vs_uds_p99", "vs_udp_p99", "vs_floor_p99" },
 //!   "planner": { "bodies_5_hist_40": {"p50_us", "p99_us"}, "bodies_5_hist_200", "bodies_17_hist_40",
-//!                "bodies_17_hist_200", "bodies_65_hist_40", "bodies_65_hist_200" (default predictor),
+//!                "bodies_17_hist_200", "bodies_33_hist_40", "bodies_33_hist_200" (default predictor),
 //!                "poly_bodies_17_hist_40" },
 //!   "rate":    { "hz_1000": {"ticks", "missed", "missed_pct"}, "hz_2000", "hz_5000", "hz_10000",
 //!                "max_hz" },

@@ -166,7 +166,10 @@ mod tests {
         for c in &cases {
             assert!(c.update.count == 3 && c.update.p50 > 0.0, "{c:?}");
         }
-        assert_eq!(cases[5].key(), "bodies_65_hist_200");
+        assert_eq!(
+            cases[5].key(),
+            format!("bodies_{}_hist_200", MAX_OBSTACLES + 1)
+        );
         assert_eq!(cases[6].key(), "poly_bodies_17_hist_40");
     }
 

@@ -251,7 +251,9 @@ mod tests {
             }
         }
         assert!(exercised_null_space, "no input pushed the null space");
-        assert!(moved > 10_000, "the arm hardly moved: {moved} ticks");
+        // Three quarters of the 12 000 ticks move the arm (9950 with the 32-obstacle
+        // scene, the most a scene may have since the limit became 32).
+        assert!(moved > 9_000, "the arm hardly moved: {moved} ticks");
     }
 
     #[test]

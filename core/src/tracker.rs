@@ -148,6 +148,31 @@ impl Tracker {
         }
     }
 
+    /// Runs the avoidance method's `call` on the tick's state at `q` (`frames` of
+    /// the controller's model).
+    fn run(
+        &mut self,
+        q: &Joints,
+        frames: &crate::arm::Frames,
+        obstacles: &[Obstacle],
+        dt: f64,
+        call: impl FnOnce(&mut Avoider, &Step) -> MethodOutput,
+    ) -> MethodOutput {
+        let j = self.jacobian(q, frames);
+        let step = Step {
+            model: &self.model,
+            frames,
+            jacobian: &j,
+            q,
+            limits: &self.limits,
+            dls: &self.params.dls,
+            avoid: &self.params.avoid,
+            obstacles,
+            dt,
+        };
+        call(&mut self.avoider, &step)
+    }
+
     /// One tick towards the posture `target` at `speed` rad/s (the largest joint's),
     /// keeping clear of `obstacles` (a method that avoids while holding; else it
     /// holds).
@@ -161,19 +186,9 @@ impl Tracker {
     ) -> TickOutput {
         let frames = self.model.frames(q);
         let pose = frames.pose();
-        let j = self.jacobian(q, &frames);
-        let step = Step {
-            model: &self.model,
-            frames: &frames,
-            jacobian: &j,
-            q,
-            limits: &self.limits,
-            dls: &self.params.dls,
-            avoid: &self.params.avoid,
-            obstacles,
-            dt,
-        };
-        let method = self.avoider.follow(&step, target, speed);
+        let method = self.run(q, &frames, obstacles, dt, |a, step| {
+            a.follow(step, target, speed)
+        });
         output(q, pose, Pose::zeros(), method, dt)
     }
 
@@ -188,19 +203,7 @@ impl Tracker {
     ) -> TickOutput {
         let frames = self.model.frames(q);
         let pose = frames.pose();
-        let j = self.jacobian(q, &frames);
-        let step = Step {
-            model: &self.model,
-            frames: &frames,
-            jacobian: &j,
-            q,
-            limits: &self.limits,
-            dls: &self.params.dls,
-            avoid: &self.params.avoid,
-            obstacles,
-            dt,
-        };
-        let method = self.avoider.hold(&step, home);
+        let method = self.run(q, &frames, obstacles, dt, |a, step| a.hold(step, home));
         output(q, pose, Pose::zeros(), method, dt)
     }
 
@@ -238,19 +241,9 @@ impl Tracker {
             EeAvoidance::Off => {}
         }
         let shaping = !matches!(self.params.ee_avoidance, EeAvoidance::Off);
-        let j = self.jacobian(q, &frames);
-        let step = Step {
-            model: &self.model,
-            frames: &frames,
-            jacobian: &j,
-            q,
-            limits: &self.limits,
-            dls: &self.params.dls,
-            avoid: &self.params.avoid,
-            obstacles,
-            dt,
-        };
-        let method = self.avoider.track(&step, shaping, dx);
+        let method = self.run(q, &frames, obstacles, dt, |a, step| {
+            a.track(step, shaping, dx)
+        });
         output(q, pose, error, method, dt)
     }
 }

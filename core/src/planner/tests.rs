@@ -333,8 +333,9 @@ fn invalid_inputs_are_refused_with_numbers() {
 }
 
 #[test]
-fn sixty_four_obstacles_plan_fast() {
-    // Obstacles spread over the arm's side of the line OA: most are swept.
+fn the_most_obstacles_plan_fast() {
+    // MAX_OBSTACLES (32 since the one obstacle limit) spread over the arm's side of
+    // the line OA: most (more than half) are swept.
     let (joints, reach) = paper_arm();
     let now: [Point; MAX_OBSTACLES] = core::array::from_fn(|i| {
         let t = i as f64 / MAX_OBSTACLES as f64;
@@ -355,7 +356,11 @@ fn sixty_four_obstacles_plan_fast() {
     let params = PlannerParams::default();
     let mut out = Plan::new();
     plan_into(&input, &params, &mut out).expect("valid input");
-    assert!(out.sweep_order().len() > 32, "{}", out.sweep_order().len());
+    assert!(
+        out.sweep_order().len() > MAX_OBSTACLES / 2,
+        "{}",
+        out.sweep_order().len()
+    );
     let runs = 200;
     let start = std::time::Instant::now();
     for _ in 0..runs {

@@ -551,8 +551,8 @@ const KNOWN: &[(&[&str], &str)] = &[
         "core (the lead's planner rework): `NonConvexPolicy` is defined in planner/mod.rs and used by limit.rs",
     ),
     (
-        &["core/src/pipeline/mod.rs", "core/src/pipeline/planning.rs"],
-        "core (the lead's one-pipeline-driver rework): `Observation` is defined in pipeline/mod.rs and used by planning.rs",
+        &["core/src/predict/mod.rs", "core/src/predict/multi/mod.rs"],
+        "core (predictor registry): `predictors!` in predict/mod.rs generates `PredictMode` from the list of method types, and `multi` names its mode in its errors; breaking it needs the mode enum and the engine generated apart, i.e. two registrations per predictor",
     ),
 ];
 

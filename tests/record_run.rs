@@ -69,6 +69,12 @@ fn a_ten_second_run_records_every_command_readable_by_the_mcap_package() {
         ("/ground_truth", "pursuit/GroundTruth", "ros1msg", "ros1"),
         ("/status", "pursuit/DaemonStatus", "ros1msg", "ros1"),
         ("/control", "pursuit/ControlRequest", "ros1msg", "ros1"),
+        (
+            "/plant_description",
+            "pursuit/PlantDescription",
+            "ros1msg",
+            "ros1",
+        ),
         ("/scene", "foxglove.SceneUpdate", "protobuf", "protobuf"),
         ("/errors", "pursuit.Errors", "jsonschema", "json"),
     ];
@@ -107,9 +113,19 @@ fn a_ten_second_run_records_every_command_readable_by_the_mcap_package() {
     );
     assert_eq!(jc["gaps"], 0, "{jc}");
     assert_eq!(channels["/joint_command"]["messages"], sent);
-    for topic in ["/joint_state", "/observation", "/ground_truth", "/status"] {
+    for topic in [
+        "/joint_state",
+        "/observation",
+        "/ground_truth",
+        "/status",
+        "/plant_description",
+    ] {
         let d = &v["decoded"][topic];
-        assert_eq!(d["protocol_version"], 1, "{topic}: {d}");
+        assert_eq!(
+            d["protocol_version"],
+            pursuit_interface::PROTOCOL_VERSION,
+            "{topic}: {d}"
+        );
         assert_eq!(
             d["stamp_ns"], d["publish_time"],
             "{topic}: publish time is the stamp"

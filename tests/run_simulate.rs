@@ -4,7 +4,12 @@
 //!
 //! The scenes are the first three of `pursuit suite --seed 1` that the offline loop
 //! grasps at least 3 s before the scene ends (a grasp is what there is to compare;
-//! a later one could fall either side of the scene's end in real time).
+//! a later one could fall either side of the scene's end in real time) without
+//! working against the avoidance constraints: never blocked, and every link at
+//! least [`CLEAR_MM`] from every obstacle. Where the arm slides along a constraint
+//! a few millimetres from an obstacle, the run and the offline loop part ways:
+//! the run's estimates lag by an observation period, and which way the arm slips
+//! round an obstacle decides the rest (README "Run and simulate": measured there).
 
 mod common;
 
@@ -15,6 +20,9 @@ use pursuit_core::scenegen::Distribution;
 const SCENES: usize = 3;
 /// Scene indices looked through for them.
 const LOOK_AT: u64 = 40;
+/// Least clearance, mm, of a scene compared (the constraints act within 60 mm;
+/// their stopping distance is 5 mm).
+const CLEAR_MM: f64 = 20.0;
 
 #[test]
 fn run_agrees_with_simulate_on_generated_scenes() {
@@ -30,6 +38,9 @@ fn run_agrees_with_simulate_on_generated_scenes() {
         let Some(t_sim) = offline.t_grasp_s.filter(|t| *t < s.duration_s - 3.0) else {
             continue;
         };
+        if offline.blocked_s > 0.0 || offline.min_clearance_mm.is_none_or(|c| c < CLEAR_MM) {
+            continue;
+        }
         compared += 1;
         let file = dir.join(format!("{}.toml", s.name));
         std::fs::write(&file, s.to_toml()).expect("write scene");

@@ -91,7 +91,7 @@ fn quick_bench_reports_every_key() {
     for r in ["vs_uds_p99", "vs_udp_p99", "vs_floor_p99"] {
         keys.push(format!("ipc.{r}"));
     }
-    for b in [5, 17, 65] {
+    for b in [5, 17, 33] {
         for h in [40, 200] {
             for p in ["p50_us", "p99_us"] {
                 keys.push(format!("planner.bodies_{b}_hist_{h}.{p}"));
@@ -163,7 +163,7 @@ fn quick_bench_reports_every_key() {
         in_order(&v, &format!("tick.{n}"), &["p50_ns", "p99_ns"]);
     }
     samples(&v, "meta.tick.ticks");
-    for b in [5, 17, 65] {
+    for b in [5, 17, 33] {
         for h in [40, 200] {
             in_order(
                 &v,

@@ -66,13 +66,24 @@ fn reproduce_all_json_has_every_section_and_key() {
         "sections: {:?}",
         obj.keys().collect::<Vec<_>>()
     );
+    let family = v["prediction"]
+        .as_array()
+        .map_or(0, |r| r.iter().filter(|r| r["table"] == "family").count());
+    assert!(family > 0, "the prediction section has the family table");
     for (section, fields) in keys {
         let rows = v[section]
             .as_array()
             .unwrap_or_else(|| panic!("{section} is a list"));
         assert!(!rows.is_empty(), "{section} has rows");
         for row in rows {
-            for f in *fields {
+            // The prediction section holds the paper's table and, marked
+            // `"table": "family"`, our curve family with every mode side by side.
+            let fields: &[&str] = if row.get("table").and_then(|t| t.as_str()) == Some("family") {
+                &["curve", "sigma_mm", "runs", "modes", "models", "inside_pct"]
+            } else {
+                fields
+            };
+            for f in fields {
                 assert!(row.get(f).is_some(), "{section} row lacks {f}: {row}");
             }
         }

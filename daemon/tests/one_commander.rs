@@ -21,9 +21,13 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// Until the first daemon holds the prefix: it takes the claim before it looks for
+/// a plant (there is none in this test, so it waits for one, holding the claim).
 fn wait_running(p: &TestPrefix) {
     let t0 = Instant::now();
-    while !daemon_log(p).contains("running: prefix") {
+    while !(daemon_log(p).contains("running: prefix")
+        || daemon_log(p).contains("waiting for a plant"))
+    {
         assert!(
             t0.elapsed() < Duration::from_secs(15),
             "the first daemon did not start: {}",

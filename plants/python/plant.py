@@ -317,20 +317,22 @@ def open_ports(prefix):
     )
     node.try_cleanup_dead_nodes()
 
-    def service(suffix, payload):
+    def service(suffix, payload, buffer):
         return (
             node.service_builder(iox2.ServiceName.new(f"{prefix}/{suffix}"))
             .publish_subscribe(payload)
             .history_size(1)
-            # Room for a recorder (docs/interface.md 1.2); this plant reads 1.
-            .subscriber_max_buffer_size(256)
+            # Room for a recorder, per service (docs/interface.md 1.2): whoever
+            # creates the service sets it, and opening requires at most that, so
+            # every program must ask the table's figure. This plant reads 1.
+            .subscriber_max_buffer_size(buffer)
             .enable_safe_overflow(True)
             .open_or_create()
         )
 
-    state_service = service("joint_state", JointState)
-    command_service = service("joint_command", JointCommand)
-    description_service = service("plant_description", PlantDescription)
+    state_service = service("joint_state", JointState, 256)
+    command_service = service("joint_command", JointCommand, 256)
+    description_service = service("plant_description", PlantDescription, 8)
     publisher = state_service.publisher_builder().create()
     describer = description_service.publisher_builder().create()
     subscriber = command_service.subscriber_builder().buffer_size(1).create()

@@ -81,6 +81,17 @@ pub enum Problem {
         /// The crate's error.
         source: McapError,
     },
+    /// A chunk claims more uncompressed bytes than a chunk may hold.
+    #[error("a chunk claims {claimed} bytes uncompressed, more than the {limit} a chunk may hold")]
+    ChunkTooLarge {
+        /// Its claimed uncompressed size.
+        claimed: u64,
+        /// [`MAX_CHUNK_BYTES`].
+        limit: u64,
+    },
+    /// A chunk's contents do not match its CRC (or do not decompress to its size).
+    #[error("a corrupt chunk: {0}")]
+    CorruptChunk(String),
     /// Bytes after the end magic, or a record after the footer.
     #[error("{0}")]
     Trailing(&'static str),
@@ -375,6 +386,7 @@ pub fn read<E: From<ReadError>>(
             Record::Chunk { header, data } => {
                 end.chunks += 1;
                 let data: Cow<'_, [u8]> = data;
+                let (header, data) = unpack_chunk(header, data).map_err(|p| c.error(at, p))?;
                 let reader =
                     mcap::read::ChunkReader::new(header, &data).map_err(|e| c.error(at, bad(e)))?;
                 for (i, inner) in reader.enumerate() {
@@ -426,4 +438,55 @@ pub fn metadata(path: &Path, name: &str) -> Result<Option<BTreeMap<String, Strin
         Ok(())
     })?;
     Ok(found)
+}
+
+/// The most bytes a chunk may hold uncompressed (ours hold about
+/// [`crate::writer::CHUNK_SIZE`]; other writers' defaults are smaller still).
+pub const MAX_CHUNK_BYTES: u64 = 256 << 20;
+
+/// Decompresses a zstd chunk within its declared size and checks its CRC before any
+/// record inside it is parsed: the `mcap` crate checks the CRC only after the last
+/// record, so a corrupt length inside would otherwise be believed (and allocated)
+/// first. Returns the header and data of the same chunk, uncompressed. Chunks of
+/// another compression go to the crate as they are.
+fn unpack_chunk(
+    header: mcap::records::ChunkHeader,
+    data: Cow<'_, [u8]>,
+) -> Result<(mcap::records::ChunkHeader, Cow<'_, [u8]>), Problem> {
+    if header.uncompressed_size > MAX_CHUNK_BYTES {
+        return Err(Problem::ChunkTooLarge {
+            claimed: header.uncompressed_size,
+            limit: MAX_CHUNK_BYTES,
+        });
+    }
+    let plain = match header.compression.as_str() {
+        "zstd" => {
+            let size = header.uncompressed_size as usize;
+            let out = zstd::bulk::decompress(&data, size)
+                .map_err(|e| Problem::CorruptChunk(format!("zstd: {e}")))?;
+            if out.len() != size {
+                return Err(Problem::CorruptChunk(format!(
+                    "{} bytes after decompression, its header says {size}",
+                    out.len()
+                )));
+            }
+            Cow::Owned(out)
+        }
+        "" => data,
+        _ => return Ok((header, data)),
+    };
+    // MCAP: a CRC of 0 means "not computed".
+    let crc = crc32fast::hash(&plain);
+    if header.uncompressed_crc != 0 && crc != header.uncompressed_crc {
+        return Err(Problem::CorruptChunk(format!(
+            "CRC {crc:#010x} of its contents, its header says {:#010x}",
+            header.uncompressed_crc
+        )));
+    }
+    let header = mcap::records::ChunkHeader {
+        compression: String::new(),
+        compressed_size: plain.len() as u64,
+        ..header
+    };
+    Ok((header, plain))
 }

@@ -28,7 +28,14 @@ def main(path):
             }
         seqs = []
         for _schema, ch, msg, decoded in reader.iter_decoded_messages(
-            topics=["/joint_state", "/joint_command", "/observation", "/ground_truth", "/status"],
+            topics=[
+                "/joint_state",
+                "/joint_command",
+                "/observation",
+                "/ground_truth",
+                "/status",
+                "/plant_description",
+            ],
             log_time_order=False,
         ):
             if ch.topic == "/joint_command":

@@ -6,7 +6,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::MotionParams;
+use super::params::MotionParams;
 use super::shapes::Shapes;
 use crate::arm::{ArmModel, JointLimits};
 use crate::types::*;

@@ -21,7 +21,17 @@ pub(super) struct Moving {
     last: Option<(MotionPath, PathChoice)>,
     last_t: f64,
     failures: u64,
+    /// Failed plans since the last one found (varies the seed of the next try).
+    failed_in_a_row: u64,
 }
+
+/// The motion planner's seed, plus the failures in a row since the last path found.
+/// Not the plan's time: the real-time daemon plans at other instants than the
+/// offline loop (6.02 s instead of 6.00 s), and a seed from the time gave the two
+/// a different random tree, so a different path and a grasp seconds apart, for
+/// inputs that differ by a few millimetres. With one seed, nearby inputs draw the
+/// same samples and mostly grow the same tree.
+const SEED: u64 = 0x5EED;
 
 impl Moving {
     pub(super) fn new(params: PipelineParams) -> Self {
@@ -34,6 +44,7 @@ impl Moving {
             last: None,
             last_t: f64::NEG_INFINITY,
             failures: 0,
+            failed_in_a_row: 0,
         }
     }
 
@@ -113,7 +124,7 @@ impl Moving {
             }
         }
         goals[k] = grasp;
-        let seed = (plan.t * 1e3) as u64;
+        let seed = SEED.wrapping_add(self.failed_in_a_row);
         let found = self
             .planner
             .plan(&arm, &limits, q, &goals[..=k], &shapes, seed)
@@ -127,10 +138,12 @@ impl Moving {
         match found {
             Ok(p) => {
                 self.last = Some((p, plan.choice));
+                self.failed_in_a_row = 0;
                 Some(p)
             }
             Err(_) => {
                 self.failures += 1;
+                self.failed_in_a_row += 1;
                 self.last = None;
                 None
             }

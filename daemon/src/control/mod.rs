@@ -98,24 +98,27 @@ impl ControlLoop {
     pub fn tick(&mut self, wake: &Wake) {
         let hold_requested = self.shared.hold_requested.load(Ordering::Relaxed);
         // Every sample drained is validated (and counted if bad), oldest first; the
-        // newest valid one wins. `now` is read before the drain: a sample stamped
-        // during it leads by microseconds, well inside the 1 ms future tolerance.
-        let now = monotonic_ns();
+        // newest valid one wins. Each is checked against the clock read when it is
+        // taken (docs/interface.md asks the same of a plant): with one reading per
+        // tick, a sample stamped while a long drain or a preemption delayed us would
+        // look further ahead than the 1 ms future tolerance and be refused as
+        // `stamp_in_future` although it is genuine (tests/fault_hostile.rs saw one).
         let mut pre = StepOutput::default();
         let logic = &mut self.logic;
         let r = self
             .state_sub
-            .for_each_new(|m| logic.offer_state(now, m, &mut pre));
+            .for_each_new(|m| logic.offer_state(monotonic_ns(), m, &mut pre));
         if let Err(e) = r {
             self.logic.io_error(&e);
         }
         let logic = &mut self.logic;
         let r = self
             .obs_sub
-            .for_each_new(|m| logic.offer_observation(now, m, &mut pre));
+            .for_each_new(|m| logic.offer_observation(monotonic_ns(), m, &mut pre));
         if let Err(e) = r {
             self.logic.io_error(&e);
         }
+        let now = monotonic_ns();
         let plan = self.plans.take_new();
         let out = self.logic.decide(
             &TickInput {

@@ -2,20 +2,18 @@
 //! obstacle (a disc) whose surfaces are closer than the influence distance, the
 //! nearest point of the link, the normal, and the damper's row and bound.
 
-use super::ConstrainedParams;
+use super::keys::SLACK_KEY;
+use super::params::{ConstrainedParams, MAX_PAIRS};
 use crate::avoid::Step;
 use crate::geometry::nearest_on_segment;
 use crate::types::*;
-
-/// Most pairs constrained in one tick.
-pub const MAX_PAIRS: usize = 64;
 
 /// Pair keys have this bit set (joint bounds do not).
 const PAIR_BIT: u32 = 1 << 16;
 
 /// Whether a QP key is a pair's.
 pub(super) fn is_pair_key(key: u32) -> bool {
-    key & PAIR_BIT != 0 && key != super::SLACK_KEY
+    key & PAIR_BIT != 0 && key != SLACK_KEY
 }
 
 /// One constrained link-obstacle pair.

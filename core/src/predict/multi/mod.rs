@@ -193,7 +193,7 @@ pub struct Analysis {
     /// Weight of the chosen model against its parent in the prediction, 0 to 1
     /// ([`step_weight`]).
     pub weight: f64,
-    /// The chosen model's bias probe ([`models::probe`]).
+    /// The chosen model's bias probe ([`turn::probe`]).
     pub probe: Option<Solution>,
     /// The parent's bias probe.
     pub parent_probe: Option<Solution>,
@@ -244,7 +244,7 @@ pub fn analyse(xs: &[f64], ys: &[f64], params: &MultiParams, z: &mut [C]) -> Ana
             turn::profile(f, z, params.turn_search_rad);
         }
     }
-    let probe_of = |m: Model| fits[m.index()].and_then(|f| models::probe(&f, z));
+    let probe_of = |m: Model| fits[m.index()].and_then(|f| turn::probe(&f, z));
     Analysis {
         chosen: choice.model,
         parent: choice.parent,

@@ -27,7 +27,6 @@
 //! The turn rate is found by variable projection ([`super::turn`]).
 
 use super::lsq::{Basis, C, MAX_BASIS, Normal, Solution};
-use super::turn::turn_normal;
 
 use crate::types::Point;
 
@@ -348,22 +347,6 @@ pub fn poly_normal(p: usize, z: &[C], frame: Frame) -> Normal {
         }
     }
     Normal::from_sums(p, g, b, zz, z.len())
-}
-
-/// The bias probe of `fit` over the same window: the fit of the next richer
-/// model of its family at its turn rate ([`Model::probe_len`]). `None` when the
-/// window leaves it fewer than two residual degrees of freedom.
-pub fn probe(fit: &ModelFit, z: &[C]) -> Option<Solution> {
-    let p = fit.model.probe_len();
-    if z.len() < p + 2 {
-        return None;
-    }
-    let n = if fit.model.turns() {
-        turn_normal(p, z, fit.frame, fit.w)
-    } else {
-        poly_normal(p, z, fit.frame)
-    };
-    n.solve(p)
 }
 
 /// Per-axis noise variance estimated from second differences,

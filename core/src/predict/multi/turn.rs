@@ -262,6 +262,22 @@ fn brent_min(f: impl Fn(f64) -> f64, a: f64, b: f64, x0: f64, tol: f64, max_iter
     x
 }
 
+/// The bias probe of `fit` over the same window: the fit of the next richer
+/// model of its family at its turn rate ([`Model::probe_len`]). `None` when the
+/// window leaves it fewer than two residual degrees of freedom.
+pub fn probe(fit: &ModelFit, z: &[C]) -> Option<Solution> {
+    let p = fit.model.probe_len();
+    if z.len() < p + 2 {
+        return None;
+    }
+    let n = if fit.model.turns() {
+        turn_normal(p, z, fit.frame, fit.w)
+    } else {
+        super::models::poly_normal(p, z, fit.frame)
+    };
+    n.solve(p)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -63,6 +63,7 @@ fn passes_against_sim_plant() {
         "clamps_limits",
         "refuses_wrong_version",
         "refuses_future_stamp",
+        "refuses_second_commander",
         "holds_before_first_command",
     ] {
         assert!(

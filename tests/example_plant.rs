@@ -39,7 +39,7 @@ fn check_plant_passes_against_the_example_plant() {
     );
     let v: serde_json::Value = serde_json::from_str(&stdout).expect("json");
     assert_eq!(v["passed"], true, "{v:#}");
-    assert_eq!(v["clauses"].as_array().map(Vec::len), Some(11), "{v:#}");
+    assert_eq!(v["clauses"].as_array().map(Vec::len), Some(12), "{v:#}");
     assert!(plant.stop(Duration::from_secs(5)).success(), "example exit");
     let text = std::fs::read_to_string(&log).unwrap_or_default();
     assert!(text.contains("stopped after"), "clean stop: {text}");

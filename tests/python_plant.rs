@@ -59,7 +59,7 @@ fn check_plant_passes_against_the_python_plant() {
     );
     let v: serde_json::Value = serde_json::from_str(&stdout).expect("json");
     assert_eq!(v["passed"], true, "{v:#}");
-    assert_eq!(v["clauses"].as_array().map(Vec::len), Some(11), "{v:#}");
+    assert_eq!(v["clauses"].as_array().map(Vec::len), Some(12), "{v:#}");
     assert!(
         plant.stop(Duration::from_secs(5)).success(),
         "plant.py exit"

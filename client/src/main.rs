@@ -66,13 +66,41 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
+    let cli = Cli::parse();
+    if prints_and_exits(&cli.command) {
+        // Like any Unix filter: `pursuit simulate ... | head` ends quietly when the
+        // reader goes, instead of panicking in `println!` on a broken pipe. Not for
+        // the commands that run processes or hold sockets (run, record, view,
+        // replay, bench, check-plant), where a peer going away is an error to
+        // handle, not a reason to die.
+        // SAFETY: called before any thread is started; SIG_DFL is a valid handler.
+        #[allow(unsafe_code)]
+        let _ = unsafe {
+            nix::sys::signal::signal(
+                nix::sys::signal::Signal::SIGPIPE,
+                nix::sys::signal::SigHandler::SigDfl,
+            )
+        };
+    }
+    match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("pursuit: error: {}", chain_text(e.as_ref()));
             ExitCode::FAILURE
         }
     }
+}
+
+/// The commands that compute, print and exit.
+fn prints_and_exits(c: &Command) -> bool {
+    matches!(
+        c,
+        Command::Reproduce { .. }
+            | Command::Predict(_)
+            | Command::Simulate(_)
+            | Command::Suite(_)
+            | Command::Status(_)
+    )
 }
 
 fn run(cli: Cli) -> Result<()> {

@@ -140,6 +140,7 @@ class Arm:
         self.position_clamped = False
         self.velocity_clamped = False
         self.last_seq = {}  # source_id -> last accepted sequence
+        self.commander = None  # source_id of the newest valid command (3.2 (5))
 
     def refusal(self, c, now_ns):
         """Why `c` is refused (3.2 (1), 2.2, 2.3), or None when it is valid."""
@@ -164,6 +165,15 @@ class Arm:
         last = self.last_seq.get(h.source_id)
         if last is not None and h.sequence <= last:
             return f"sequence {h.sequence} after {last} from source {h.source_id}"
+        # One commander at a time (3.2 (5)): another source only once ours is silent
+        # for a watchdog period.
+        if (
+            self.commander is not None
+            and h.source_id != self.commander
+            and self.newest_valid_stamp is not None
+            and now_ns - self.newest_valid_stamp <= self.watchdog_ns
+        ):
+            return f"second commander: source {h.source_id} while source {self.commander} commands"
         return None
 
     def offer(self, c, now_ns):
@@ -175,6 +185,7 @@ class Arm:
             return why
         self.last_refused = False
         self.last_seq[c.header.source_id] = c.header.sequence
+        self.commander = c.header.source_id
         self.newest_valid_stamp = c.header.stamp_ns
         self.applied = (c.header.sequence, c.header.stamp_ns)
         if c.flags & HOLD:

@@ -541,6 +541,72 @@ pub fn refuses_future_stamp(probe: &mut Probe, arm: &Arm) -> Result<Clause> {
     refusal_clause(probe, arm, c, &prefix, ahead, true)
 }
 
+/// The source id the `refuses_second_commander` clause's intruder uses: the probe's
+/// own (its pid) with the top bit flipped, so never the probe's and never 0.
+fn intruder(pid: u32) -> u32 {
+    pid ^ 0x8000_0000
+}
+
+/// §3.2 (5): while the probe commands the arm (holding it where it is, every
+/// millisecond), valid commands from a second source toward an offset are refused,
+/// counted and flagged, and the arm does not move toward them.
+pub fn refuses_second_commander(probe: &mut Probe, arm: &Arm) -> Result<Clause> {
+    let mut c = Clause::new("refuses_second_commander", "3.2 (5)", "commands_refused");
+    c.limit = ">= 1, COMMAND_REFUSED, motion <= 2e-3 rad".into();
+    let start = latest(probe)?;
+    let n = arm.n;
+    let here = q(&start, n).to_vec();
+    let zeros = vec![0.0; n];
+    let target = offset_target(arm, &here, 0.1);
+    probe.drive(
+        Duration::from_millis(20),
+        |pr| Some(pr.command(arm.count(), &here, &zeros)),
+        |_| false,
+    )?;
+    let before = latest(probe)?;
+    let refused0 = before.state.commands_refused;
+    // Alternate: ours (the commander, never silent for more than 2 ms) and the
+    // intruder's, toward the offset.
+    let mut k = 0u64;
+    let seen = probe.drive(
+        Duration::from_millis(100),
+        |pr| {
+            k += 1;
+            if k % 2 == 0 {
+                return Some(pr.command(arm.count(), &here, &zeros));
+            }
+            let mut cmd = pr.command(arm.count(), &target, &zeros);
+            cmd.header.source_id = intruder(cmd.header.source_id);
+            Some(cmd)
+        },
+        |_| false,
+    )?;
+    let flagged = seen
+        .iter()
+        .any(|g| g.state.flags & JOINT_STATE_COMMAND_REFUSED != 0);
+    let refused = seen.last().map_or(refused0, |g| g.state.commands_refused) - refused0;
+    let motion = seen
+        .iter()
+        .map(|g| {
+            let p = q(g, n);
+            if p.iter().all(|x| x.is_finite()) {
+                max_abs_diff(p, &here)
+            } else {
+                f64::INFINITY
+            }
+        })
+        .fold(0.0, f64::max);
+    let ok = refused >= 1 && flagged && motion <= REACHED_RAD;
+    Ok(c.verdict(
+        ok,
+        refused as f64,
+        format!(
+            "a second source's commands between ours; COMMAND_REFUSED {}; largest motion {motion:.2e} rad",
+            if flagged { "seen" } else { "NOT seen" }
+        ),
+    ))
+}
+
 /// §3.2 (3): before its first command a plant holds still with `HOLDING_WATCHDOG`.
 /// Judged on the states of the first window, when none echoes a command yet (a plant
 /// commanded before, e.g. by an earlier check, cannot show it: restart it).

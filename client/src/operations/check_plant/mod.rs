@@ -193,6 +193,7 @@ pub fn check(args: &CheckPlantArgs) -> Result<Vec<Clause>> {
     out.push(clauses::clamps(&mut probe, &arm)?);
     out.push(clauses::refuses_wrong_version(&mut probe, &arm)?);
     out.push(clauses::refuses_future_stamp(&mut probe, &arm)?);
+    out.push(clauses::refuses_second_commander(&mut probe, &arm)?);
     Ok(out)
 }
 

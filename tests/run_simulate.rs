@@ -5,8 +5,10 @@
 //! The scenes are the first three of `pursuit suite --seed 1` that the offline loop
 //! grasps at least 3 s before the scene ends (a grasp is what there is to compare;
 //! a later one could fall either side of the scene's end in real time) without
-//! working against the avoidance constraints: never blocked, and every link at
-//! least [`CLEAR_MM`] from every obstacle. Where the arm slides along a constraint
+//! working against the avoidance constraints (never blocked, every link at least
+//! [`CLEAR_MM`] from every obstacle) and on one path (no path change: when to change
+//! is decided on the planner's clock, and a change a few hundred ms apart in the run
+//! gave a grasp 3.5 s later in one CI run). Where the arm slides along a constraint
 //! a few millimetres from an obstacle, the run and the offline loop part ways:
 //! the run's estimates lag by an observation period, and which way the arm slips
 //! round an obstacle decides the rest (README "Run and simulate": measured there).
@@ -38,7 +40,10 @@ fn run_agrees_with_simulate_on_generated_scenes() {
         let Some(t_sim) = offline.t_grasp_s.filter(|t| *t < s.duration_s - 3.0) else {
             continue;
         };
-        if offline.blocked_s > 0.0 || offline.min_clearance_mm.is_none_or(|c| c < CLEAR_MM) {
+        if offline.blocked_s > 0.0
+            || offline.path_changes > 0
+            || offline.min_clearance_mm.is_none_or(|c| c < CLEAR_MM)
+        {
             continue;
         }
         compared += 1;

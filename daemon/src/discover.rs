@@ -157,3 +157,22 @@ fn without_description(
     );
     Ok(scenario.clone())
 }
+
+/// Whether the description `d` is of another arm than `model`'s (joint count, or a
+/// link length more than 1e-6 mm apart): the planner thread checks every description
+/// while the daemon runs, and the daemon stops on one (a restarted plant may be a
+/// different arm; its limits come with every joint state and are checked there).
+pub fn changed_arm(model: &Algorithm, d: &ValidPlantDescription) -> Option<PlantMismatch> {
+    let ours = model.arm.lengths();
+    let theirs = &d.link_length_mm[..d.joint_count];
+    let same =
+        ours.len() == theirs.len() && ours.iter().zip(theirs).all(|(a, b)| (a - b).abs() <= 1e-6);
+    (!same).then(|| PlantMismatch::Changed {
+        plant: d.name().to_owned(),
+        source_id: d.header.source_id,
+        joints: d.joint_count,
+        lengths_mm: theirs.to_vec(),
+        model_joints: ours.len(),
+        model_lengths_mm: ours.to_vec(),
+    })
+}

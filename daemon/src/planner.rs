@@ -13,6 +13,12 @@
 //!
 //! It validates what it reads like the control thread but does not count
 //! rejections (the control thread counts each message once).
+//!
+//! It also watches the plant's description: a plant that describes another arm than
+//! the one the daemon was fitted to at start (restarted or replaced on the prefix)
+//! ends the thread with [`PlantMismatch::Changed`](crate::scenario::PlantMismatch),
+//! and the daemon stops (with its final `HOLD`) rather than command a different arm
+//! with the old model.
 
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
@@ -22,10 +28,12 @@ use iceoryx2::prelude::*;
 use pursuit_core::Joints;
 use pursuit_core::pipeline::{Observation as CoreObservation, PlanOutcome};
 use pursuit_interface::{
-    JointState, Observation, SequenceTracker, ServiceNames, ValidationParams, open_node, subscriber,
+    JointState, Observation, PlantDescription, SequenceTracker, ServiceNames, ValidationParams,
+    open_node, subscriber,
 };
 
 use crate::DaemonError;
+use crate::discover::changed_arm;
 use crate::scenario::{Algorithm, to_core_observation};
 use crate::shared::Shared;
 use crate::stats::{PlannerRecord, PlannerSink};
@@ -64,6 +72,8 @@ pub fn run_planner_thread(mut s: PlannerSetup) -> Result<(), DaemonError> {
         .map_err(|e| DaemonError::ipc("planner thread", e))?;
     let state_sub = subscriber::<_, JointState>(&node, &s.names)
         .map_err(|e| DaemonError::ipc("planner thread", e))?;
+    let description_sub = subscriber::<_, PlantDescription>(&node, &s.names)
+        .map_err(|e| DaemonError::ipc("planner thread", e))?;
     let mut planner = s.algorithm.planner()?;
     let arm = s.algorithm.arm;
     planner.set_arm(arm, s.algorithm.limits);
@@ -85,6 +95,18 @@ pub fn run_planner_thread(mut s: PlannerSetup) -> Result<(), DaemonError> {
     while !s.shared.stopping() {
         std::thread::sleep(PLANNER_POLL);
         let now = monotonic_ns();
+        let mut changed = None;
+        let _ = description_sub.for_each_new(|m| {
+            if let Ok(d) = m.validate(now, &s.validation)
+                && changed.is_none()
+            {
+                changed = changed_arm(&s.algorithm, &d);
+            }
+        });
+        if let Some(e) = changed {
+            tracing::error!("{e}");
+            return Err(e.into());
+        }
         // Every drained sample is validated, so a second (bad) publisher on a
         // service cannot hide the genuine one's samples.
         let _ = state_sub.for_each_new(|m| {

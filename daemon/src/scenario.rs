@@ -111,6 +111,25 @@ pub enum PlantMismatch {
         /// How long the daemon waited for a description, ms.
         waited_ms: u64,
     },
+    /// While the daemon runs, the plant describes another arm than the one it was
+    /// fitted to at start (a plant restarted or replaced on the prefix).
+    #[error(
+        "plant {plant:?} (source {source_id}) now describes {joints} links {lengths_mm:?} mm, but this daemon controls the arm it found at start, {model_joints} links {model_lengths_mm:?} mm: stopped rather than command a different arm with the old model (restart pursuitd to control the new one)"
+    )]
+    Changed {
+        /// The plant's name.
+        plant: String,
+        /// Its `source_id`.
+        source_id: u32,
+        /// Joints it describes now.
+        joints: usize,
+        /// Link lengths it describes now, mm.
+        lengths_mm: Vec<f64>,
+        /// Joints of the daemon's model.
+        model_joints: usize,
+        /// Link lengths of the daemon's model, mm.
+        model_lengths_mm: Vec<f64>,
+    },
 }
 
 /// The scenario's task, as far as the arm must fit it: how close the object comes to

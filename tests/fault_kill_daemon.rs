@@ -20,7 +20,13 @@ use std::time::Duration;
 /// started mid-run can still catch the object. (In fig12 a daemon restarted during
 /// tracking starts its 6 s observation anew, and by then the predicted direct path
 /// C1 runs into the obstacle line: no grasp, by the scenario's design.)
-const SCENARIO: &[&str] = &["--scenario", "fig11-36"];
+///
+/// The scene is stretched from fig11-36's 5 s to 20 s for all three processes (the
+/// object stays within reach: 683 mm from the base at 20 s): with 5 s, a slow start
+/// on a loaded 2-core CI machine used most of the scene before the restart, the
+/// scene ended before the new daemon could grasp, and the test failed on "not
+/// grasped" (CI, 2026-12-15) although the restart had worked.
+const SCENARIO: &[&str] = &["--scenario", "fig11-36", "--set", "duration_s=20"];
 
 /// Scheduling allowance on top of the 20 ms of the issue (2 shared cores).
 const MARGIN_MS: f64 = 5.0;

@@ -422,14 +422,15 @@ pub fn holds(probe: &mut Probe, arm: &Arm, p: &CheckParams) -> Result<Clause> {
     ))
 }
 
-/// After 20 ms of valid commands holding the current position, sends the command
-/// `build_bad` makes (once, or every period when `stream_bad`) and listens 100 ms;
-/// returns (refusals counted, COMMAND_REFUSED seen, largest joint motion).
+/// After 20 ms of valid commands holding the current position, lets `window` make
+/// the commands of the next 100 ms (given the probe, the held position and the
+/// period's count from 0; `None` sends nothing that period) and listens; returns
+/// (refusals counted, COMMAND_REFUSED seen, largest joint motion from the held
+/// position).
 fn refusal(
     probe: &mut Probe,
     arm: &Arm,
-    build_bad: impl Fn(&mut Probe, &[f64]) -> pursuit_interface::JointCommand,
-    stream_bad: bool,
+    mut window: impl FnMut(&mut Probe, &[f64], u64) -> Option<pursuit_interface::JointCommand>,
 ) -> Result<(u64, bool, f64)> {
     let start = latest(probe)?;
     let n = arm.n;
@@ -442,15 +443,12 @@ fn refusal(
     )?;
     let before = latest(probe)?;
     let refused0 = before.state.commands_refused;
-    let mut sent_once = false;
+    let mut k = 0u64;
     let seen = probe.drive(
         Duration::from_millis(100),
         |pr| {
-            if sent_once && !stream_bad {
-                return None;
-            }
-            sent_once = true;
-            Some(build_bad(pr, &here))
+            k += 1;
+            window(pr, &here, k - 1)
         },
         |_| false,
     )?;
@@ -478,13 +476,27 @@ fn refusal(
 fn refusal_clause(
     probe: &mut Probe,
     arm: &Arm,
-    mut c: Clause,
+    c: Clause,
     prefix: &str,
     bad: impl Fn(&mut Probe, &[f64]) -> pursuit_interface::JointCommand,
     stream_bad: bool,
 ) -> Result<Clause> {
+    refusal_verdict(probe, arm, c, prefix, |pr, here, k| {
+        (stream_bad || k == 0).then(|| bad(pr, here))
+    })
+}
+
+/// [`refusal`] with `window`, judged: at least one refusal counted, COMMAND_REFUSED
+/// seen, no motion beyond [`REACHED_RAD`]; `prefix` starts the detail line.
+fn refusal_verdict(
+    probe: &mut Probe,
+    arm: &Arm,
+    mut c: Clause,
+    prefix: &str,
+    window: impl FnMut(&mut Probe, &[f64], u64) -> Option<pursuit_interface::JointCommand>,
+) -> Result<Clause> {
     c.limit = ">= 1, COMMAND_REFUSED, motion <= 2e-3 rad".into();
-    let (refused, flagged, motion) = refusal(probe, arm, bad, stream_bad)?;
+    let (refused, flagged, motion) = refusal(probe, arm, window)?;
     let ok = refused >= 1 && flagged && motion <= REACHED_RAD;
     Ok(c.verdict(
         ok,
@@ -551,60 +563,25 @@ fn intruder(pid: u32) -> u32 {
 /// millisecond), valid commands from a second source toward an offset are refused,
 /// counted and flagged, and the arm does not move toward them.
 pub fn refuses_second_commander(probe: &mut Probe, arm: &Arm) -> Result<Clause> {
-    let mut c = Clause::new("refuses_second_commander", "3.2 (5)", "commands_refused");
-    c.limit = ">= 1, COMMAND_REFUSED, motion <= 2e-3 rad".into();
-    let start = latest(probe)?;
-    let n = arm.n;
-    let here = q(&start, n).to_vec();
-    let zeros = vec![0.0; n];
-    let target = offset_target(arm, &here, 0.1);
-    probe.drive(
-        Duration::from_millis(20),
-        |pr| Some(pr.command(arm.count(), &here, &zeros)),
-        |_| false,
-    )?;
-    let before = latest(probe)?;
-    let refused0 = before.state.commands_refused;
+    let c = Clause::new("refuses_second_commander", "3.2 (5)", "commands_refused");
     // Alternate: ours (the commander, never silent for more than 2 ms) and the
     // intruder's, toward the offset.
-    let mut k = 0u64;
-    let seen = probe.drive(
-        Duration::from_millis(100),
-        |pr| {
-            k += 1;
-            if k % 2 == 0 {
-                return Some(pr.command(arm.count(), &here, &zeros));
-            }
-            let mut cmd = pr.command(arm.count(), &target, &zeros);
-            cmd.header.source_id = intruder(cmd.header.source_id);
-            Some(cmd)
-        },
-        |_| false,
-    )?;
-    let flagged = seen
-        .iter()
-        .any(|g| g.state.flags & JOINT_STATE_COMMAND_REFUSED != 0);
-    let refused = seen.last().map_or(refused0, |g| g.state.commands_refused) - refused0;
-    let motion = seen
-        .iter()
-        .map(|g| {
-            let p = q(g, n);
-            if p.iter().all(|x| x.is_finite()) {
-                max_abs_diff(p, &here)
-            } else {
-                f64::INFINITY
-            }
-        })
-        .fold(0.0, f64::max);
-    let ok = refused >= 1 && flagged && motion <= REACHED_RAD;
-    Ok(c.verdict(
-        ok,
-        refused as f64,
-        format!(
-            "a second source's commands between ours; COMMAND_REFUSED {}; largest motion {motion:.2e} rad",
-            if flagged { "seen" } else { "NOT seen" }
-        ),
-    ))
+    let window = |pr: &mut Probe, here: &[f64], k: u64| {
+        let zeros = vec![0.0; here.len()];
+        if k % 2 == 1 {
+            return Some(pr.command(arm.count(), here, &zeros));
+        }
+        let mut cmd = pr.command(arm.count(), &offset_target(arm, here, 0.1), &zeros);
+        cmd.header.source_id = intruder(cmd.header.source_id);
+        Some(cmd)
+    };
+    refusal_verdict(
+        probe,
+        arm,
+        c,
+        "a second source's commands between ours; ",
+        window,
+    )
 }
 
 /// §3.2 (3): before its first command a plant holds still with `HOLDING_WATCHDOG`.

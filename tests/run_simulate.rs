@@ -12,10 +12,19 @@
 //! a few millimetres from an obstacle, the run and the offline loop part ways:
 //! the run's estimates lag by an observation period, and which way the arm slips
 //! round an obstacle decides the rest (README "Run and simulate": measured there).
+//!
+//! Both run with the joint-space motion planner off (`planner.motion = false`): it
+//! grows a random tree, and from obstacle estimates a few millimetres and one
+//! observation period apart (the run plans at 6.02 s, the offline loop at 6.00 s)
+//! it grows another tree, so another path round the same obstacles and a grasp
+//! about 0.6 s apart on a scene both grasp (suite-1-0001: 10.9 s or 11.6 s in the
+//! run, 11.0 s offline). What is compared here is the real-time pipeline against
+//! the offline one; with the planner on, the two are compared in the README.
 
 mod common;
 
 use pursuit_client::score::{scene, suite};
+use pursuit_core::scenario::Override;
 use pursuit_core::scenegen::Distribution;
 
 /// Scenes compared.
@@ -31,11 +40,12 @@ fn run_agrees_with_simulate_on_generated_scenes() {
     let d = Distribution::default();
     let dir = common::temp_dir("simulate");
     let mut compared = 0;
+    let no_motion = [Override::parse("planner.motion=false").expect("override")];
     for i in 0..LOOK_AT {
         if compared == SCENES {
             break;
         }
-        let (s, _, _) = suite::scene(&d, 1, i, &[]).expect("scene");
+        let (s, _, _) = suite::scene(&d, 1, i, &no_motion).expect("scene");
         let offline = scene::summary(&scene::run(&s).expect("simulate"));
         let Some(t_sim) = offline.t_grasp_s.filter(|t| *t < s.duration_s - 3.0) else {
             continue;

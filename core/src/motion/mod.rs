@@ -56,6 +56,14 @@ impl MotionPath {
     pub fn waypoints(&self) -> &[Joints] {
         &self.waypoints[..self.len]
     }
+
+    /// The path's length in joint space (the sum of its segments' norms), rad.
+    pub fn length_rad(&self) -> f64 {
+        self.waypoints()
+            .windows(2)
+            .map(|e| (e[1] - e[0]).norm())
+            .sum()
+    }
 }
 
 /// Why no path was found.
@@ -112,11 +120,33 @@ impl MotionPlanner {
         shapes: &Shapes,
         seed: u64,
     ) -> Result<MotionPath, MotionError> {
+        let margin = self.params.margin_mm;
+        self.plan_within(arm, limits, start, goals, shapes, seed, margin)
+    }
+
+    /// [`MotionPlanner::plan`] keeping `margin_mm` from the capsules instead of
+    /// [`MotionParams::margin_mm`] (an arm already nearer than that to an obstacle
+    /// can only leave by a path that starts nearer).
+    #[allow(clippy::too_many_arguments)]
+    pub fn plan_within(
+        &mut self,
+        arm: &ArmModel,
+        limits: &JointLimits,
+        start: &Joints,
+        goals: &[Pose],
+        shapes: &Shapes,
+        seed: u64,
+        margin_mm: f64,
+    ) -> Result<MotionPath, MotionError> {
+        let params = MotionParams {
+            margin_mm,
+            ..self.params
+        };
         let q = rrt::Query {
             arm,
             limits,
             shapes,
-            params: &self.params,
+            params: &params,
         };
         if !q.free(start) {
             return Err(MotionError::StartBlocked);

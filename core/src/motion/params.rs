@@ -34,6 +34,9 @@ pub struct MotionParams {
     /// A configuration of the path counts as passed within this (largest joint), rad.
     /// Typical: 0.15.
     pub pass_rad: f64,
+    /// The guidance heads for the point this far ahead along the path (the largest
+    /// joint's change), rad. Typical: 0.2.
+    pub lookahead_rad: f64,
     /// Plan anew when the goal has moved this far from the path's, mm. Typical: 60.
     pub replan_goal_mm: f64,
     /// Plan anew (or check the path is still clear) at most this often, s: the
@@ -57,7 +60,8 @@ impl Default for MotionParams {
             shortcut_tries: 60,
             handover_mm: 60.0,
             follow_rad_s: 1.0,
-            pass_rad: 0.15,
+            pass_rad: 0.05,
+            lookahead_rad: 0.2,
             replan_goal_mm: 60.0,
             replan_every_s: 0.5,
         }

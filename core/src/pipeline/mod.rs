@@ -11,6 +11,7 @@
 //! The offline simulator ([`crate::sim`]) and the daemon run these same two types;
 //! only who calls them, and on which thread, differs.
 
+mod follow;
 mod guidance;
 mod moving;
 mod planning;

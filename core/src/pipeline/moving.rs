@@ -7,7 +7,7 @@
 
 use super::{PathChoice, PipelineParams, PlanOutcome};
 use crate::arm::{ArmModel, JointLimits};
-use crate::motion::{MotionPath, MotionPlanner, Shapes};
+use crate::motion::{MotionError, MotionPath, MotionPlanner, Shapes};
 use crate::types::*;
 
 /// The motion side of a [`super::ScenePlanner`].
@@ -32,6 +32,15 @@ pub(super) struct Moving {
 /// inputs that differ by a few millimetres. With one seed, nearby inputs draw the
 /// same samples and mostly grow the same tree.
 const SEED: u64 = 0x5EED;
+
+/// The smallest margin a path that starts near an obstacle is planned with, mm:
+/// below it the arm is left to the constraints.
+const MIN_ESCAPE_MARGIN_MM: f64 = 1.0;
+
+/// Seeds tried per motion plan (the shortest path is kept).
+const TRIES: u64 = 4;
+/// Between the seeds of one plan's tries (apart from the failures' offsets).
+const SEED_STRIDE: u64 = 1 << 20;
 
 impl Moving {
     pub(super) fn new(params: PipelineParams) -> Self {
@@ -124,17 +133,30 @@ impl Moving {
             }
         }
         goals[k] = grasp;
-        let seed = SEED.wrapping_add(self.failed_in_a_row);
-        let found = self
-            .planner
-            .plan(&arm, &limits, q, &goals[..=k], &shapes, seed)
-            .or_else(|_| {
-                // The arm already inside a swept obstacle: plan against where the
-                // obstacles are now only (the constraints keep it off them).
-                let still = Shapes::swept(&now[..n], &now[..n], &self.radii[..n]);
-                self.planner
-                    .plan(&arm, &limits, q, &goals[..=k], &still, seed)
-            });
+        // Several seeds, the shortest path kept: one random tree is chaotic in its
+        // inputs (obstacle estimates a few millimetres apart grow different trees,
+        // so the run and the offline loop went different ways round), the shortest
+        // of a few much less so, and it is the better path.
+        let goals = &goals[..=k];
+        let mut found = Err(MotionError::StartBlocked);
+        let mut best = f64::INFINITY;
+        for k in 0..TRIES {
+            let seed = SEED
+                .wrapping_add(self.failed_in_a_row)
+                .wrapping_add(k * SEED_STRIDE);
+            let attempt = self.attempt(&arm, &limits, q, goals, &shapes, &now[..n], seed);
+            match attempt {
+                Ok(p) => {
+                    let len = p.length_rad();
+                    if len < best {
+                        best = len;
+                        found = Ok(p);
+                    }
+                }
+                Err(e) if found.is_err() => found = Err(e),
+                Err(_) => {}
+            }
+        }
         match found {
             Ok(p) => {
                 self.last = Some((p, plan.choice));
@@ -147,6 +169,43 @@ impl Moving {
                 self.last = None;
                 None
             }
+        }
+    }
+
+    /// One motion plan from `q` through `goals` with `seed`: against the swept
+    /// `shapes`, else (the arm already inside a swept obstacle) against where the
+    /// obstacles are `now` only (the constraints keep it off them), and when it is
+    /// nearer to one than the margin (pressed on it by the constraints), with a
+    /// margin of half its clearance, so the path can start where the arm is.
+    #[allow(clippy::too_many_arguments)]
+    fn attempt(
+        &mut self,
+        arm: &ArmModel,
+        limits: &JointLimits,
+        q: &Joints,
+        goals: &[Pose],
+        shapes: &Shapes,
+        now: &[Point],
+        seed: u64,
+    ) -> Result<MotionPath, MotionError> {
+        let found = self.planner.plan(arm, limits, q, goals, shapes, seed);
+        if found.is_ok() {
+            return found;
+        }
+        let n = now.len();
+        let still = Shapes::swept(now, now, &self.radii[..n]);
+        match self.planner.plan(arm, limits, q, goals, &still, seed) {
+            Err(MotionError::StartBlocked) => {
+                let margin = self.planner.params().margin_mm;
+                let within = margin.min(0.5 * still.clearance_at(arm, q));
+                if within > MIN_ESCAPE_MARGIN_MM {
+                    self.planner
+                        .plan_within(arm, limits, q, goals, &still, seed, within)
+                } else {
+                    Err(MotionError::StartBlocked)
+                }
+            }
+            other => other,
         }
     }
 }

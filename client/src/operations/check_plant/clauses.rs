@@ -16,6 +16,11 @@ use super::{CheckParams, Clause};
 
 /// Tolerance for "reached the target", rad.
 pub const REACHED_RAD: f64 = 2e-3;
+/// Longest a refusal clause waits for the arm to come to rest before its window.
+const SETTLE_MAX: Duration = Duration::from_millis(1000);
+/// The arm is at rest when it moves less than [`STILL_RAD`] between two states in
+/// this many states in a row (a noisy sensor never is: then [`SETTLE_MAX`]).
+const STILL_STATES: usize = 20;
 /// Motion below this between two states counts as standing still, rad.
 pub const STILL_RAD: f64 = 1e-6;
 /// Allowance on top of distance / speed limit for actuator lag and delays, s.
@@ -432,10 +437,28 @@ fn refusal(
     arm: &Arm,
     mut window: impl FnMut(&mut Probe, &[f64], u64) -> Option<pursuit_interface::JointCommand>,
 ) -> Result<(u64, bool, f64)> {
-    let start = latest(probe)?;
     let n = arm.n;
-    let here = q(&start, n).to_vec();
     let zeros = vec![0.0; n];
+    // At rest first: a plant that keeps moving after the last clause (one that does
+    // not hold on silence, say) would have that motion counted against this window.
+    let at = q(&latest(probe)?, n).to_vec();
+    let mut prev: Option<Vec<f64>> = None;
+    let mut still = 0;
+    probe.drive(
+        SETTLE_MAX,
+        |pr| Some(pr.command(arm.count(), &at, &zeros)),
+        |g| {
+            let p = q(g, n);
+            match &prev {
+                Some(pp) if max_abs_diff(p, pp) < STILL_RAD => still += 1,
+                _ => still = 0,
+            }
+            prev = Some(p.to_vec());
+            still >= STILL_STATES
+        },
+    )?;
+    let start = latest(probe)?;
+    let here = q(&start, n).to_vec();
     probe.drive(
         Duration::from_millis(20),
         |pr| Some(pr.command(arm.count(), &here, &zeros)),

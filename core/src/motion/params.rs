@@ -14,7 +14,8 @@ pub struct MotionParams {
     pub check_rad: f64,
     /// Longest extension of the trees (largest joint change), rad. Typical: 0.2.
     pub extend_rad: f64,
-    /// Iterations of RRT-Connect per segment. Typical: 1000.
+    /// Iterations of RRT-Connect per segment. Typical: 3000 (1000 found no path in
+    /// scenes where 3000 did: 7 and 6 more grasped of 200 on suite seeds 1 and 2).
     pub max_iterations: usize,
     /// Probability of extending towards the other tree's root. Typical: 0.1.
     pub goal_bias: f64,
@@ -53,7 +54,7 @@ impl Default for MotionParams {
             joint_margin_rad: 0.1,
             check_rad: 0.04,
             extend_rad: 0.2,
-            max_iterations: 1000,
+            max_iterations: 3000,
             goal_bias: 0.1,
             goal_seeds: 8,
             ik_iterations: 60,

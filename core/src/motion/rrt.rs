@@ -12,7 +12,7 @@ use crate::arm::{ArmModel, JointLimits};
 use crate::types::*;
 
 /// Nodes per tree.
-pub const MAX_NODES: usize = 1024;
+pub const MAX_NODES: usize = 2048;
 /// Longest path before shortcutting, configurations.
 pub const MAX_RAW_PATH: usize = 2 * MAX_NODES;
 

@@ -39,6 +39,8 @@ const MIN_ESCAPE_MARGIN_MM: f64 = 1.0;
 
 /// Seeds tried per motion plan (the shortest path is kept).
 const TRIES: u64 = 4;
+/// Tries that all failed before the rest are not tried.
+const GIVE_UP_AFTER: u64 = 2;
 /// Between the seeds of one plan's tries (apart from the failures' offsets).
 const SEED_STRIDE: u64 = 1 << 20;
 
@@ -155,6 +157,11 @@ impl Moving {
                 }
                 Err(e) if found.is_err() => found = Err(e),
                 Err(_) => {}
+            }
+            // Seeds that all failed: the way is most likely shut, and each failure
+            // costs every iteration; keep the planner thread's time bounded.
+            if found.is_err() && k + 1 >= GIVE_UP_AFTER {
+                break;
             }
         }
         match found {

@@ -33,10 +33,10 @@ pub struct MotionParams {
     /// rad/s. Typical: 1.
     pub follow_rad_s: f64,
     /// A configuration of the path counts as passed within this (largest joint), rad.
-    /// Typical: 0.15.
+    /// Typical: 0.05 (0.15 cut the corners: `pipeline/follow.rs`).
     pub pass_rad: f64,
-    /// The guidance heads for the point this far ahead along the path (the largest
-    /// joint's change), rad. Typical: 0.2.
+    /// The guidance heads for the point this far ahead on the path's current segment
+    /// (the largest joint's change; never past the segment's end), rad. Typical: 0.2.
     pub lookahead_rad: f64,
     /// Plan anew when the goal has moved this far from the path's, mm. Typical: 60.
     pub replan_goal_mm: f64,

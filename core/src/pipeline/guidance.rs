@@ -28,7 +28,7 @@
 //!   without it, or `stall_s` blocked, the best other feasible path is taken, no
 //!   sooner than `min_dwell_s` after the last change. Changes are counted.
 
-use super::follow::path_carrot;
+use super::follow::{FollowStep, follow_step};
 use super::retreat::Retreat;
 use super::{Observation, PathChoice, Phase, PipelineParams, PlanOutcome};
 use crate::arm::{ArmModel, JointLimits};
@@ -482,20 +482,9 @@ impl Guidance {
             return None;
         }
         let mp = self.params.motion;
-        let pass = |target: &Joints| (target - q).abs().max() <= mp.pass_rad;
-        let carrot = path_carrot(w, &mut self.follow_next, q, mp.lookahead_rad, mp.pass_rad);
-        // Short of the path's end, the carrot is kept `lookahead_rad` from the arm,
-        // so the arm moves at the follow speed and a soft wish of the method (a
-        // comfort distance, a joint-limit band) cannot hold it near the carrot.
-        let gap = (carrot - q).abs().max();
-        let ends = (carrot - w[w.len() - 1]).abs().max() <= f64::EPSILON;
-        let target = if !ends && gap > 1e-9 && gap < mp.lookahead_rad {
-            q + (carrot - q) * (mp.lookahead_rad / gap)
-        } else {
-            carrot
-        };
+        let FollowStep { target, at_end } =
+            follow_step(w, &mut self.follow_next, q, mp.lookahead_rad, mp.pass_rad);
         let near_object = (obj.xy() - pose.xy()).norm() <= mp.handover_mm;
-        let at_end = self.follow_next + 1 == w.len() && pass(&w[self.follow_next]);
         if near_object || at_end {
             self.follow_done = true;
             self.via_done = true;

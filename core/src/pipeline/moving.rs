@@ -142,10 +142,10 @@ impl Moving {
         let goals = &goals[..=k];
         let mut found = Err(MotionError::StartBlocked);
         let mut best = f64::INFINITY;
-        for k in 0..TRIES {
+        for try_index in 0..TRIES {
             let seed = SEED
                 .wrapping_add(self.failed_in_a_row)
-                .wrapping_add(k * SEED_STRIDE);
+                .wrapping_add(try_index * SEED_STRIDE);
             let attempt = self.attempt(&arm, &limits, q, goals, &shapes, &now[..n], seed);
             match attempt {
                 Ok(p) => {
@@ -160,7 +160,7 @@ impl Moving {
             }
             // Seeds that all failed: the way is most likely shut, and each failure
             // costs every iteration; keep the planner thread's time bounded.
-            if found.is_err() && k + 1 >= GIVE_UP_AFTER {
+            if found.is_err() && try_index + 1 >= GIVE_UP_AFTER {
                 break;
             }
         }

@@ -36,6 +36,7 @@ use pursuit_interface::{
     ValidObservation, ValidationParams,
 };
 
+use super::in_flight::InFlight;
 use crate::scenario::to_core_observation;
 use crate::shared::{Event, EventSink, IoFailure, Shared};
 
@@ -113,6 +114,9 @@ struct PlantView {
     limits: [JointLimit; MAX_JOINTS],
     stamp_ns: u64,
     source_id: u32,
+    /// Sequence of the last command of ours the state reflects (its echo); `None`
+    /// when it echoes none of ours.
+    applied: Option<u64>,
 }
 
 fn wire_phase(p: pipeline::Phase) -> Phase {
@@ -148,6 +152,8 @@ pub struct ControlLogic {
     plant_ever: bool,
     resume_pending: bool,
     last_echo_seq: u64,
+    /// Commands the plant's newest state does not reflect yet.
+    in_flight: InFlight,
     last_obs_stamp: Option<u64>,
     last_object_stamp: Option<u64>,
     scene_ever: bool,
@@ -183,6 +189,7 @@ impl ControlLogic {
             plant_ever: false,
             resume_pending: false,
             last_echo_seq: 0,
+            in_flight: InFlight::new(),
             last_obs_stamp: None,
             last_object_stamp: None,
             scene_ever: false,
@@ -256,18 +263,23 @@ impl ControlLogic {
         for i in 0..v.joint_count.min(MAX_JOINTS) {
             q[i] = v.position_rad[i];
         }
+        let ours = |e: &pursuit_interface::CommandEcho| {
+            e.sequence <= self.command_seq && e.stamp_ns >= self.p.started_ns
+        };
+        let applied = v.last_command.filter(ours).map(|e| e.sequence);
         self.plant = Some(PlantView {
             q,
             limits: v.limits,
             stamp_ns: v.header.stamp_ns,
             source_id: v.header.source_id,
+            applied,
         });
         let echo = v.last_command?;
         if echo.sequence == self.last_echo_seq {
             return None;
         }
         self.last_echo_seq = echo.sequence;
-        let ours = echo.sequence <= self.command_seq && echo.stamp_ns >= self.p.started_ns;
+        let ours = ours(&echo);
         (ours && v.header.stamp_ns >= echo.stamp_ns).then(|| v.header.stamp_ns - echo.stamp_ns)
     }
 
@@ -303,6 +315,7 @@ impl ControlLogic {
         let fresh = age.is_some_and(|a| a <= self.p.plant_timeout_ns);
         if self.plant_connected && !fresh {
             self.plant_connected = false;
+            self.in_flight.clear();
             self.shared.plant_losses.fetch_add(1, Ordering::Relaxed);
             self.state_seq.reset();
             self.events.push(
@@ -316,6 +329,7 @@ impl ControlLogic {
             if let Some(p) = self.plant {
                 self.plant_connected = true;
                 self.resume_pending = true;
+                self.in_flight.clear();
                 let mut position = [0.0; MAX_JOINTS];
                 for (i, x) in position.iter_mut().enumerate().take(self.p.joints) {
                     *x = p.q[i];
@@ -401,11 +415,12 @@ impl ControlLogic {
     }
 
     /// Clamps `pos`/`vel` to the plant's reported limits: velocity to its speed
-    /// limit, position to one speed-limited step from the measured position and to
-    /// its position limits.
+    /// limit, position to one speed-limited step from `from` (where the arm will be
+    /// when it applies the command) and to its position limits.
     fn clamp_to_plant(
         &self,
         plant: &PlantView,
+        from: &Joints,
         pos: &Joints,
         vel: &Joints,
     ) -> ([f64; MAX_JOINTS], [f64; MAX_JOINTS], bool) {
@@ -418,7 +433,7 @@ impl ControlLogic {
             let step = vmax * self.p.dt_s * (1.0 + 1e-9);
             v[i] = vel[i].clamp(-vmax, vmax);
             p[i] = pos[i]
-                .clamp(plant.q[i] - step, plant.q[i] + step)
+                .clamp(from[i] - step, from[i] + step)
                 .clamp(l.min_rad, l.max_rad);
             clamped |= v[i] != vel[i] || p[i] != pos[i];
         }
@@ -533,25 +548,40 @@ impl ControlLogic {
                         wire_phase(self.guidance.phase())
                     }
                 } else {
-                    let g = self.guidance.tick(t, &plant.q, self.p.dt_s);
+                    // Where the arm will be once it has applied the commands still in
+                    // flight (in_flight.rs): the measured position when the state
+                    // reflects the last command, as it does offline.
+                    let q = self.in_flight.predict(
+                        &plant.q,
+                        plant.applied,
+                        now,
+                        self.p.plant_timeout_ns,
+                    );
+                    let g = self.guidance.tick(t, &q, self.p.dt_s);
                     let usable = g.command.iter().all(|x| x.is_finite())
                         && g.velocity.iter().all(|x| x.is_finite());
                     let (pos, vel) = if self.scene_stale {
                         // Nothing fresh to avoid or to follow: stand still where the
                         // arm is (a client's hold with a fresh scene still lets the
                         // constraints move the arm out of an obstacle's way).
-                        (plant.q, Joints::zeros())
+                        (q, Joints::zeros())
                     } else if usable {
                         (g.command, g.velocity)
                     } else {
                         self.events.push(&self.shared, Event::UnusableCommand);
-                        (plant.q, Joints::zeros())
+                        (q, Joints::zeros())
                     };
-                    let (p, v, clamped) = self.clamp_to_plant(&plant, &pos, &vel);
+                    let (p, v, clamped) = self.clamp_to_plant(&plant, &q, &pos, &vel);
                     if clamped {
                         out.flags |= TICK_CLAMPED;
                     }
-                    out.command = Some(self.command(now, hold_flag, p, v));
+                    let cmd = self.command(now, hold_flag, p, v);
+                    let mut step = Joints::zeros();
+                    for i in 0..self.p.joints.min(MAX_JOINTS) {
+                        step[i] = p[i] - q[i];
+                    }
+                    self.in_flight.sent(cmd.header.sequence, now, step);
+                    out.command = Some(cmd);
                     out.obs_age_ns = self.last_object_stamp.map(|s| now.saturating_sub(s));
                     self.report_plan();
                     wire_phase(g.phase)

@@ -10,6 +10,7 @@
 //! [`Shared`]) and iceoryx2's lock-free ports. It holds no `Mutex`. The test
 //! `tests/no_alloc_tick.rs` runs real ticks under a counting allocator.
 
+mod in_flight;
 mod logic;
 #[cfg(test)]
 mod tests;

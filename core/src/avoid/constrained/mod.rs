@@ -23,10 +23,15 @@
 //! - The joint limits, with a margin `m`, and the speed limits are constraints too.
 //!
 //! **When the constraints cannot all be met** (an obstacle pushes a link against a
-//! joint limit or another obstacle), the pairs' constraints are relaxed by one
-//! common slack `s >= 0` with a heavy weight (`row + s >= b`): the arm keeps the
-//! joint limits and violates the pairs as little as it can. [`MethodOutput::relaxed`]
-//! reports it.
+//! joint limit or another obstacle), the arm keeps the joint limits and violates the
+//! pairs as little as it can, lexicographically: first the least common give
+//! `sigma >= 0` (`row + |row| sigma >= b`, so every pair gives the same joint speed
+//! along its unit row) whatever the task, then the task with every pair given
+//! `sigma`. [`MethodOutput::relaxed`] reports it. (Until 2026-12-15 one QP weighed
+//! the slack against the task, 1e6 times heavier; its slack column was a few
+//! thousandths after the solver normalised the rows, at a weight of 1e11 or more,
+//! and the solver took it for dependent: it reported a feasible problem infeasible
+//! and the arm held still while an obstacle came on, suite-2-0170 and -0186.)
 //!
 //! **Hold** ([`Constrained::hold`]): in the observation phase and in a hold, the
 //! cost is `|qd - k (q_home - q)|^2` under the same constraints: the arm stays at
@@ -58,7 +63,10 @@ pub struct Constrained {
     pairs: Pairs,
     problem: Problem,
     solver: Solver,
-    relaxed_solver: Solver,
+    /// The least give when the pairs cannot all be met.
+    least_solver: Solver,
+    /// The task within that give.
+    within_solver: Solver,
 }
 
 /// What the QP of one tick is for.
@@ -80,7 +88,8 @@ impl Constrained {
             pairs: Pairs::default(),
             problem: Problem::default(),
             solver: Solver::default(),
-            relaxed_solver: Solver::default(),
+            least_solver: Solver::default(),
+            within_solver: Solver::default(),
         }
     }
 
@@ -134,27 +143,24 @@ impl Constrained {
                 (0.0, None, Some(r))
             }
         };
-        self.push_constraints(s, n, false);
-        let mut relaxed = false;
-        let solved = match self.solver.solve(&self.problem) {
-            Ok(_) => Ok(()),
-            Err(QpError::Infeasible { .. }) => {
-                relaxed = true;
-                self.relaxed(s, n)
-            }
-            Err(e) => Err(e),
+        self.push_constraints(s, n, Relax::No);
+        let answer = match self.solver.solve(&self.problem) {
+            Ok(_) => Some(Answer::Met),
+            Err(QpError::Infeasible { .. }) => self.relaxed(s, n),
+            Err(_) => None,
         };
-        let solver = if relaxed {
-            &self.relaxed_solver
-        } else {
-            &self.solver
-        };
-        if solved.is_err() {
+        let Some(answer) = answer else {
             return MethodOutput {
                 relaxed: true,
                 ..MethodOutput::hold(hold_command(s))
             };
-        }
+        };
+        let relaxed = answer != Answer::Met;
+        let solver = match answer {
+            Answer::Met => &self.solver,
+            Answer::Least => &self.least_solver,
+            Answer::Within => &self.within_solver,
+        };
         let mut dq = Joints::zeros();
         for i in 0..n {
             dq[i] = solver.x()[i] * dt;
@@ -295,9 +301,9 @@ impl Constrained {
         }
     }
 
-    /// Joint boxes, then the pairs; with `slack`, variable `n` relaxes the pairs.
-    fn push_constraints(&mut self, s: &Step<'_>, n: usize, slack: bool) {
-        let width = if slack { n + 1 } else { n };
+    /// Joint boxes, then the pairs, relaxed as `relax` says.
+    fn push_constraints(&mut self, s: &Step<'_>, n: usize, relax: Relax) {
+        let width = if relax == Relax::Slack { n + 1 } else { n };
         let m = self.params.joint_margin_rad;
         let mut row = [0.0; MAX_VARS];
         for i in 0..n {
@@ -316,20 +322,30 @@ impl Constrained {
             }
             row[..width].fill(0.0);
             row[..n].copy_from_slice(&pair.row[..n]);
-            if slack {
-                row[n] = 1.0;
+            // The slack and the give are along the row's unit normal (rad/s), the
+            // unit the solver works in: every pair gives the same joint speed.
+            let norm = row[..n].iter().map(|v| v * v).sum::<f64>().sqrt();
+            let bound = match relax {
+                Relax::No | Relax::Slack => pair.bound,
+                Relax::Give(sigma) => pair.bound - norm * sigma,
+            };
+            if relax == Relax::Slack {
+                row[n] = norm;
             }
-            let _ = self.problem.push(&row[..width], pair.bound, pair.key);
+            let _ = self.problem.push(&row[..width], bound, pair.key);
         }
-        if slack {
+        if relax == Relax::Slack {
             row[..width].fill(0.0);
             row[n] = 1.0;
             let _ = self.problem.push(&row[..width], 0.0, SLACK_KEY);
         }
     }
 
-    /// The problem again with one slack on every pair.
-    fn relaxed(&mut self, s: &Step<'_>, n: usize) -> Result<(), QpError> {
+    /// When the pairs cannot all be met, lexicographically: first the least common
+    /// give `sigma` (rad/s along each pair's unit row) that the joint limits allow,
+    /// whatever the task, then the task within that give. `None` when neither
+    /// solves (then the caller holds).
+    fn relaxed(&mut self, s: &Step<'_>, n: usize) -> Option<Answer> {
         let mut g = [[0.0; MAX_VARS]; MAX_VARS];
         let mut a = [0.0; MAX_VARS];
         for i in 0..n {
@@ -338,18 +354,57 @@ impl Constrained {
             }
             a[i] = self.problem.a(i);
         }
-        let big = (0..n).map(|i| g[i][i]).fold(1.0, f64::max) * self.params.slack_weight;
-        self.problem.reset(n + 1)?;
+        // 1. min sigma^2 + LEAST_MOTION_WEIGHT |qd|^2 over (qd, sigma).
+        self.problem.reset(n + 1).ok()?;
+        for i in 0..n {
+            self.problem.add_g(i, i, LEAST_MOTION_WEIGHT);
+        }
+        self.problem.add_g(n, n, 1.0);
+        self.push_constraints(s, n, Relax::Slack);
+        self.least_solver.solve(&self.problem).ok()?;
+        let sigma = self.least_solver.x()[n].max(0.0);
+        // 2. The task with every pair given sigma (and a hair more, so the solver's
+        // tolerances do not find the least give infeasible).
+        self.problem.reset(n).ok()?;
         for i in 0..n {
             for k in i..n {
                 self.problem.add_g(i, k, g[i][k]);
             }
             self.problem.add_a(i, a[i]);
         }
-        self.problem.add_g(n, n, big);
-        self.push_constraints(s, n, true);
-        self.relaxed_solver.solve(&self.problem).map(|_| ())
+        self.push_constraints(s, n, Relax::Give(sigma * (1.0 + 1e-6) + 1e-9));
+        match self.within_solver.solve(&self.problem) {
+            Ok(_) => Some(Answer::Within),
+            Err(_) => Some(Answer::Least),
+        }
     }
+}
+
+/// Weight of the joint speed (per (rad/s)^2) against the give (per (rad/s)^2) when
+/// the least give is sought: small, so the give found is the least to within it,
+/// and positive, so the problem is strictly convex.
+const LEAST_MOTION_WEIGHT: f64 = 1e-6;
+
+/// How the pairs' constraints are relaxed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Relax {
+    /// Not at all.
+    No,
+    /// By a common slack, variable `n`, along each row's unit normal (rad/s).
+    Slack,
+    /// By this much, along each row's unit normal (rad/s).
+    Give(f64),
+}
+
+/// Which solve's answer a step takes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Answer {
+    /// Every constraint met.
+    Met,
+    /// The least give (the task within it did not solve).
+    Least,
+    /// The task within the least give.
+    Within,
 }
 
 /// The joint velocity towards `target` at `speed` rad/s for the joint that moves

@@ -23,9 +23,6 @@ pub struct ConstrainedParams {
     /// In the observation phase and in a hold, the rate at which the arm returns to
     /// its hold posture, 1/s. Typical: 2.
     pub return_gain: f64,
-    /// Weight of the slack that relaxes the pairs when they cannot all be met, as a
-    /// multiple of the largest diagonal entry of the cost. Typical: 1e6.
-    pub slack_weight: f64,
     /// A tick is blocked when a pair's constraint is active and the end-effector
     /// moves by less than this fraction of the asked task motion, dimensionless.
     /// Typical: 0.1.
@@ -63,7 +60,6 @@ impl Default for ConstrainedParams {
             max_pairs: 32,
             joint_margin_rad: 0.02,
             return_gain: 2.0,
-            slack_weight: 1e6,
             blocked_progress: 0.1,
             blocked_min_speed_mm_s: 5.0,
             comfort_mm: 100.0,
@@ -122,9 +118,6 @@ impl ConstrainedParams {
         }
         if !(p.return_gain.is_finite() && p.return_gain >= 0.0) {
             return e("return_gain", p.return_gain, "must be finite and >= 0");
-        }
-        if !(p.slack_weight.is_finite() && p.slack_weight >= 1.0) {
-            return e("slack_weight", p.slack_weight, "must be finite and >= 1");
         }
         if !(p.blocked_progress.is_finite() && (0.0..=1.0).contains(&p.blocked_progress)) {
             return e("blocked_progress", p.blocked_progress, "must be in [0, 1]");

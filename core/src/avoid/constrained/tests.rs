@@ -204,3 +204,55 @@ fn an_obstacle_driving_through_the_still_arm_is_let_past_and_the_arm_comes_back(
     // Long past (the obstacle is 450 mm beyond the link), the arm is home again.
     assert!((q - home).norm() < 1e-3, "not back: {:?}", q - home);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// A link pinched between two obstacles, one of them coming at it: the pairs
+    /// cannot all be met. The step is still a solution (not a hold), and no pair
+    /// gives more than the most that standing still would give (the least common
+    /// give is no more than that of any step the joint limits allow, and standing
+    /// still is one). (One QP that weighed the slack 1e6 times the task reported
+    /// such problems infeasible and the arm held still: suite-2-0170, -0186.)
+    #[test]
+    fn a_pinched_link_gives_no_more_than_standing_still_and_moves(
+        q in proptest::collection::vec(-2.0..2.0f64, 6),
+        link in 2usize..=6,
+        gap in 0.0..6.0f64,
+        speed in 30.0..150.0f64,
+        dx in -0.3..0.3f64,
+        dy in -0.3..0.3f64,
+    ) {
+        let a = arm();
+        let q = joints_from(&q).expect("joints");
+        let f = a.model.frames(&q);
+        let j = a.model.jacobian(&f);
+        let (s, e) = f.link(link);
+        prop_assume!((e - s).norm() > 50.0);
+        let mid = (s + e) / 2.0;
+        let t = (e - s).normalize();
+        let n = Point::new(-t.y, t.x);
+        let r = 20.0;
+        let obstacles = [
+            Obstacle { centre: mid + n * (r + gap), radius: r, velocity: -n * speed },
+            Obstacle { centre: mid - n * (r + gap), radius: r, velocity: Point::zeros() },
+        ];
+        let dt = 0.001;
+        let p = ConstrainedParams::default();
+        let mut m = Constrained::new(p);
+        let out = m.track(&step(&a, &f, &j, &q, &obstacles, dt), Pose::new(dx, dy, 0.0));
+        prop_assert!(out.relaxed, "the pinch is infeasible");
+        let qd = (out.command - q) / dt;
+        prop_assert!(qd.norm() > 1e-6, "held still: {qd:?}");
+        // Each pair's shortfall along its unit row, rad/s, moving and standing still.
+        let (mut moving, mut still) = (0.0f64, 0.0f64);
+        for pair in m.pairs().iter().filter(|c| c.distance_mm < p.influence_mm) {
+            let norm = pair.row[..6].iter().map(|v| v * v).sum::<f64>().sqrt();
+            let rate: f64 = (0..6).map(|i| pair.row[i] * qd[i]).sum();
+            moving = moving.max((pair.bound - rate) / norm);
+            still = still.max(pair.bound / norm);
+        }
+        prop_assert!(moving <= still + 1e-9, "gives {moving} rad/s, standing still {still}");
+        prop_assert!(moving > 0.0, "nothing given where nothing fits: {moving}");
+    }
+}

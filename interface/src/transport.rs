@@ -319,7 +319,11 @@ impl CreationWatchdog {
                             }
                         })
                         .collect();
-                    eprintln!(
+                    // Straight to the stderr stream, not `eprintln!`: a test harness
+                    // captures that, and the process ends before it prints it.
+                    use std::io::Write;
+                    let _ = writeln!(
+                        std::io::stderr(),
                         "error: iceoryx2 node {name:?} of prefix {prefix:?} not created within {} s: the prefix's management file in /dev/shm ({}) is probably damaged by another process. Stop every Pursuit process of the prefix, remove the file, and deploy so that no other user can write it (README, \"Threat model\")",
                         NODE_CREATION_LIMIT.as_secs(),
                         if listed.is_empty() {

@@ -79,6 +79,18 @@ fn quick_bench_reports_every_key() {
         }
     }
     keys.push("tick.vs_naive".into());
+    for n in ["obstacles_4", "obstacles_32"] {
+        for k in [
+            "ours.p50_ns",
+            "ours.p99_ns",
+            "clarabel.p50_ns",
+            "clarabel.p99_ns",
+            "vs_clarabel",
+            "vs_clarabel_p99",
+        ] {
+            keys.push(format!("qp.{n}.{k}"));
+        }
+    }
     let four = ["p50_us", "p99_us", "p999_us", "max_us"];
     for n in ["ours", "floor"] {
         keys.extend(four.iter().map(|p| format!("wake.{n}.{p}")));
@@ -163,6 +175,17 @@ fn quick_bench_reports_every_key() {
         in_order(&v, &format!("tick.{n}"), &["p50_ns", "p99_ns"]);
     }
     samples(&v, "meta.tick.ticks");
+    for n in ["obstacles_4", "obstacles_32"] {
+        in_order(&v, &format!("qp.{n}.ours"), &["p50_ns", "p99_ns"]);
+        in_order(&v, &format!("qp.{n}.clarabel"), &["p50_ns", "p99_ns"]);
+        samples(&v, &format!("meta.qp.{n}.problems"));
+        assert_eq!(
+            count(&v, &format!("meta.qp.{n}.disagree")),
+            0.0,
+            "our QP solver worse than Clarabel on some problem: {}",
+            v["meta"]["qp"]
+        );
+    }
     for b in [5, 17, 33] {
         for h in [40, 200] {
             in_order(

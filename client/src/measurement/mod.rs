@@ -5,6 +5,7 @@
 //! | section | ours | against | module |
 //! |---|---|---|---|
 //! | `tick` | `Tracker::tick` at 4, 16, 32 obstacles (32 = `MAX_OBSTACLES`, the most a scene may have) | the naive tick (heap `DMatrix`, SVD pseudo-inverse, dense projector) at 4 | [`tick`], [`naive`] |
+//! | `qp` | our QP solver on the constrained tick's problems at 4 and 32 obstacles | Clarabel on the same problems | [`qp`] |
 //! | `wake` | the daemon's loop timing at 1 kHz | the bare deadline-sleep loop, same RT settings | [`wake`] |
 //! | `ipc` | iceoryx2 `JointCommand` -> `JointState` round trip | the same bytes over UDS and UDP; iceoryx2 bare ping-pong (floor) | [`ipc`], [`link`], [`peer`] |
 //! | `planner` | `ScenePlanner` observe + plan, 5/17/65 bodies, 40/200 points | (absolute) | [`planner`] |
@@ -19,6 +20,8 @@
 //!   "tick":    { "obstacles_4":  {"p50_ns", "p99_ns"}, "obstacles_16": {..}, "obstacles_32": {..},
 //!                "naive_4": {"p50_ns", "p99_ns"},
 //!                "vs_naive": ours/naive p50 at 4 obstacles, "vs_naive_p99": the same at p99 },
+//!   "qp":      { "obstacles_4": {"ours": {"p50_ns", "p99_ns"}, "clarabel": {..}, "vs_clarabel",
+//!                "vs_clarabel_p99"}, "obstacles_32": {..} },
 //!   "wake":    { "ours":  {"p50_us", "p99_us", "p999_us", "max_us"}, "floor": {..},
 //!                "vs_floor_p99", "vs_floor_p999" },
 //!   "ipc":     { "iceoryx2": {"p50_us", "p99_us", "p999_us", "max_us"}, "uds": {..}, "udp": {..},
@@ -34,7 +37,8 @@
 //!                "tick_p999_us", "wake_p50_us", "wake_p99_us", "wake_p999_us"}, "with": {..},
 //!                "tick_p99_with_vs_without", "wake_p99_with_vs_without", "recorded_messages",
 //!                "lost", "viewer_messages", "viewer_rate_hz" },
-//!   "meta":    { "quick", "pid", "tick": {"ticks", "vs_naive_basis"}, "wake": {"rate_hz", "seconds_each",
+//!   "meta":    { "quick", "pid", "tick": {"ticks", "vs_naive_basis"},
+//!                "qp": {"obstacles_N": {"problems", "skipped", "disagree", "mean_constraints"}}, "wake": {"rate_hz", "seconds_each",
 //!                "samples": {"ours", "floor"}, "missed": {"ours", "floor"}, "rt"},
 //!                "ipc": {"rate_hz", "seconds_each", "samples": {transport: n}, "lost": {transport: n},
 //!                "rt", "polling"}, "planner": {"updates"}, "rate": {"seconds_each",
@@ -56,6 +60,7 @@ pub mod naive;
 pub mod observers;
 pub mod peer;
 pub mod planner;
+pub mod qp;
 pub mod rate;
 pub mod stats;
 pub mod suite;
@@ -145,6 +150,8 @@ pub struct BenchReport {
     pub plan: Plan,
     /// Tick compute.
     pub tick: tick::TickResult,
+    /// Our QP solver against Clarabel, at 4 and 32 obstacles.
+    pub qp: [qp::QpCase; 2],
     /// Wake-up lateness.
     pub wake: wake::WakeResult,
     /// Round trips per transport, in [`link::Transport::ALL`] order.
@@ -164,6 +171,7 @@ pub struct BenchReport {
 /// Runs every section; the ipc peer is `exe` (normally this very binary).
 pub fn run(plan: Plan, exe: &Path, out: Option<&Path>) -> Result<BenchReport> {
     let tick = tick::run(plan.ticks);
+    let qp = qp::run(plan.ticks / 10);
     let planner = planner::run(plan.planner_updates);
     let wake = wake::run(plan.wake_each).context("wake section")?;
     let ipc = ipc::run(plan.ipc_each, exe).context("ipc section")?;
@@ -173,6 +181,7 @@ pub fn run(plan: Plan, exe: &Path, out: Option<&Path>) -> Result<BenchReport> {
     let mut report = BenchReport {
         plan,
         tick,
+        qp,
         wake,
         ipc,
         planner,
@@ -268,6 +277,8 @@ impl BenchReport {
                 ratio(ice.p99, self.ipc_summary(Floor).p99),
                 "<= 1.5",
             ),
+            ("qp.vs_clarabel_4 (p50)", self.qp[0].vs_clarabel(), ""),
+            ("qp.vs_clarabel_32 (p50)", self.qp[1].vs_clarabel(), ""),
         ]
     }
 
@@ -292,6 +303,28 @@ impl BenchReport {
         for c in &self.planner {
             planner.insert(c.key(), c.update.json_us2());
         }
+        let mut qp = Map::new();
+        let mut qp_meta = Map::new();
+        for c in &self.qp {
+            qp.insert(
+                format!("obstacles_{}", c.obstacles),
+                json!({
+                    "ours": c.ours.json_ns(),
+                    "clarabel": c.clarabel.json_ns(),
+                    "vs_clarabel": c.vs_clarabel(),
+                    "vs_clarabel_p99": c.vs_clarabel_p99(),
+                }),
+            );
+            qp_meta.insert(
+                format!("obstacles_{}", c.obstacles),
+                json!({
+                    "problems": c.problems,
+                    "skipped": c.skipped,
+                    "disagree": c.disagree,
+                    "mean_constraints": c.mean_constraints,
+                }),
+            );
+        }
         let mut rate = Map::new();
         let mut stops = Map::new();
         for r in &self.rate.runs {
@@ -313,6 +346,7 @@ impl BenchReport {
         };
         json!({
             "tick": tick,
+            "qp": qp,
             "wake": {
                 "ours": Summary::of(&self.wake.ours).json_us4(),
                 "floor": Summary::of(&self.wake.floor).json_us4(),
@@ -338,6 +372,7 @@ impl BenchReport {
                 "quick": self.plan.quick,
                 "pid": std::process::id(),
                 "tick": {"ticks": self.tick.naive_4.count, "vs_naive_basis": "p50"},
+                "qp": qp_meta,
                 "wake": {
                     "rate_hz": wake::RATE_HZ,
                     "seconds_each": self.plan.wake_each.as_secs_f64(),
@@ -389,6 +424,26 @@ impl BenchReport {
         }
         let nv = &self.tick.naive_4;
         let _ = writeln!(s, "naive, 4 obstacles   {:>9.0} {:>9.0}", nv.p50, nv.p99);
+        let _ = writeln!(
+            s,
+            "\nQP solve (ns), the constrained tick's problems   p50       p99  problems  constraints"
+        );
+        for c in &self.qp {
+            for (name, x) in [("ours", &c.ours), ("Clarabel", &c.clarabel)] {
+                let _ = writeln!(
+                    s,
+                    "{name:<9} {:>2} obstacles                      {:>9.0} {:>9.0} {:>9} {:>12.1}",
+                    c.obstacles, x.p50, x.p99, c.problems, c.mean_constraints
+                );
+            }
+            if c.skipped + c.disagree > 0 {
+                let _ = writeln!(
+                    s,
+                    "  {} skipped (Clarabel found no solution), {} solutions apart",
+                    c.skipped, c.disagree
+                );
+            }
+        }
         let row = |s: &mut String, name: &str, x: &Summary| {
             let _ = writeln!(
                 s,

@@ -98,6 +98,12 @@ impl Constrained {
         &self.params
     }
 
+    /// The QP of the last step (in a step whose pairs could not all be met, the
+    /// task within the least give), for benchmarks.
+    pub fn problem(&self) -> &Problem {
+        &self.problem
+    }
+
     /// The pairs constrained in the last step.
     pub fn pairs(&self) -> &[Pair] {
         self.pairs.as_slice()

@@ -61,6 +61,12 @@ pub const RUNNING_DAEMON_WAIT: Duration = Duration::from_millis(150);
 /// After the end, how long `run` waits for one more status, so the latencies cover
 /// the whole run (the daemon publishes every 100 ms and on every change).
 pub const FINAL_STATUS_WAIT: Duration = Duration::from_millis(250);
+/// When the scene reports the grasp first, how long `run` goes on (recording) for
+/// the daemon's own `grasped` status: the daemon judges on its estimates and can be
+/// a few hundred ms later than the scene's truth, and a run that stopped at once
+/// left no `grasped` status in its recording (`tests/replay_grasp.rs`, a CI run on
+/// 546b84a).
+pub const DAEMON_GRASP_WAIT: Duration = Duration::from_secs(1);
 /// Loop period of the run (sampling is at 100 Hz).
 pub const LOOP_PERIOD: Duration = Duration::from_millis(3);
 
@@ -229,6 +235,7 @@ fn follow(
 ) -> Result<(End, Instant)> {
     let connected = Instant::now();
     let wall_cap = Duration::from_secs_f64(duration_s + CHILD_DURATION_MARGIN_S / 2.0);
+    let mut truth_grasp_at: Option<Instant> = None;
     let end = loop {
         let fresh = link.poll()?;
         let now = monotonic_ns();
@@ -248,7 +255,11 @@ fn follow(
         // Elapsed for the duration: scene time when this run started the scene.
         let elapsed_s = if attach { wall_s } else { t_s };
         if grasped {
-            break End::Grasped;
+            let daemon_grasped = status.is_some_and(|s| s.phase == Phase::Grasped as u32);
+            let since = *truth_grasp_at.get_or_insert_with(Instant::now);
+            if daemon_grasped || since.elapsed() >= DAEMON_GRASP_WAIT {
+                break End::Grasped;
+            }
         }
         if truth.is_some_and(|t| t.flags & TRUTH_SCENARIO_FINISHED != 0) {
             break End::ScenarioFinished;

@@ -14,16 +14,13 @@
 //! second stage did not solve) are skipped and counted; so are problems where our
 //! solution is infeasible or worse than Clarabel's by more than [`AGREE`].
 
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
-};
+use clarabel::solver::{DefaultSettingsBuilder, IPSolver, SolverStatus};
 use hdrhistogram::Histogram;
 use pursuit_core::arm::ArmModel;
 use pursuit_core::avoid::constrained::{Constrained, ConstrainedParams};
 use pursuit_core::avoid::{AvoidParams, Step};
 use pursuit_core::dls::DlsParams;
-use pursuit_core::qp::{Problem, Solver};
+use pursuit_core::qp::{Problem, Solver, reference};
 use pursuit_core::types::*;
 use pursuit_rt::clock::monotonic_ns;
 
@@ -161,30 +158,11 @@ fn as_good(p: &Problem, ours: &[f64], theirs: &[f64]) -> bool {
 /// Clarabel's solution of `p` (`c^T x >= b` as `-c^T x + s = -b`, `s >= 0`), built
 /// from scratch; `None` unless it solves.
 pub fn clarabel(p: &Problem) -> Option<Vec<f64>> {
-    let (n, m) = (p.vars(), p.constraints());
-    let upper: Vec<Vec<f64>> = (0..n)
-        .map(|i| {
-            (0..n)
-                .map(|j| if j >= i { p.g(i, j) } else { 0.0 })
-                .collect()
-        })
-        .collect();
-    let q: Vec<f64> = (0..n).map(|i| p.a(i)).collect();
-    let a: Vec<Vec<f64>> = (0..m)
-        .map(|i| p.constraint(i).0.iter().map(|v| -v).collect())
-        .collect();
-    let b: Vec<f64> = (0..m).map(|i| -p.constraint(i).1).collect();
-    let a = if m == 0 {
-        CscMatrix::zeros((0, n))
-    } else {
-        CscMatrix::from(&a)
-    };
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .build()
         .ok()?;
-    let cones = [NonnegativeConeT(m)];
-    let mut s = DefaultSolver::new(&CscMatrix::from(&upper), &q, &a, &b, &cones, settings).ok()?;
+    let mut s = reference::clarabel(p, settings).ok()?;
     s.solve();
     matches!(
         s.solution.status,

@@ -31,6 +31,8 @@
 
 mod gi;
 mod problem;
+#[cfg(any(test, feature = "reference"))]
+pub mod reference;
 #[cfg(test)]
 mod tests;
 

@@ -2,35 +2,13 @@
 //! KKT conditions, on random strictly convex problems.
 
 use super::*;
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
-};
+use clarabel::solver::{DefaultSettingsBuilder, IPSolver, SolverStatus};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// Clarabel's solution of `p` and whether it reached full accuracy; `None` if it
 /// finds the problem infeasible.
 fn reference(p: &Problem) -> Option<(Vec<f64>, bool)> {
-    let (n, m) = (p.vars(), p.constraints());
-    let upper: Vec<Vec<f64>> = (0..n)
-        .map(|i| {
-            (0..n)
-                .map(|j| if j >= i { p.g(i, j) } else { 0.0 })
-                .collect()
-        })
-        .collect();
-    let q: Vec<f64> = (0..n).map(|i| p.a(i)).collect();
-    // c^T x >= b  <=>  -c^T x + s = -b, s >= 0.
-    let a: Vec<Vec<f64>> = (0..m)
-        .map(|i| p.constraint(i).0.iter().map(|v| -v).collect())
-        .collect();
-    let b: Vec<f64> = (0..m).map(|i| -p.constraint(i).1).collect();
-    let a = if m == 0 {
-        CscMatrix::zeros((0, n))
-    } else {
-        CscMatrix::from(&a)
-    };
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .tol_gap_abs(1e-10)
@@ -39,9 +17,7 @@ fn reference(p: &Problem) -> Option<(Vec<f64>, bool)> {
         .max_iter(500)
         .build()
         .expect("settings");
-    let cones = [NonnegativeConeT(m)];
-    let mut s = DefaultSolver::new(&CscMatrix::from(&upper), &q, &a, &b, &cones, settings)
-        .expect("clarabel accepts the problem");
+    let mut s = super::reference::clarabel(p, settings).expect("clarabel accepts the problem");
     s.solve();
     match s.solution.status {
         SolverStatus::Solved => Some((s.solution.x.clone(), true)),

@@ -291,6 +291,16 @@ pub struct ConstrainedSection {
     pub limit_speed_rad_s: f64,
     /// Weight of a joint's wish at its limit, mm^2.
     pub limit_weight: f64,
+    /// A closing gap a link crosses counts this long before it closes, s (0: off).
+    pub gap_warn_s: f64,
+    /// Speed asked of the crossing link's end back through the gap, mm/s.
+    pub gap_speed_mm_s: f64,
+    /// Speed the arm is taken to thread back out at, for the warning time, mm/s.
+    pub gap_thread_mm_s: f64,
+    /// How far past the gap's middle that end is asked to go, mm.
+    pub gap_past_mm: f64,
+    /// Weight of the gap's wish against the task.
+    pub gap_weight: f64,
 }
 
 impl Default for ConstrainedSection {
@@ -309,6 +319,11 @@ impl Default for ConstrainedSection {
             limit_band_rad: p.limit_band_rad,
             limit_speed_rad_s: p.limit_speed_rad_s,
             limit_weight: p.limit_weight,
+            gap_warn_s: p.gap_warn_s,
+            gap_speed_mm_s: p.gap_speed_mm_s,
+            gap_thread_mm_s: p.gap_thread_mm_s,
+            gap_past_mm: p.gap_past_mm,
+            gap_weight: p.gap_weight,
         }
     }
 }
@@ -329,6 +344,11 @@ impl ConstrainedSection {
             limit_band_rad: self.limit_band_rad,
             limit_speed_rad_s: self.limit_speed_rad_s,
             limit_weight: self.limit_weight,
+            gap_warn_s: self.gap_warn_s,
+            gap_speed_mm_s: self.gap_speed_mm_s,
+            gap_thread_mm_s: self.gap_thread_mm_s,
+            gap_past_mm: self.gap_past_mm,
+            gap_weight: self.gap_weight,
             ..ConstrainedParams::default()
         }
     }

@@ -40,6 +40,7 @@
 //! What the constraints guarantee between two ticks, and under what assumptions,
 //! is in the README ("Safety: what the constraints guarantee").
 
+mod gaps;
 mod keys;
 mod pairs;
 mod params;
@@ -50,9 +51,11 @@ use super::{MethodOutput, Step};
 use crate::dls;
 use crate::qp::{MAX_VARS, Problem, QpError, Solver};
 use crate::types::*;
+use gaps::Gaps;
 use keys::{SLACK_KEY, box_key};
 use pairs::Pairs;
 
+pub use gaps::{Gap, MAX_GAPS};
 pub use pairs::Pair;
 pub use params::{ConstrainedParams, MAX_PAIRS, ParamError};
 
@@ -61,6 +64,7 @@ pub use params::{ConstrainedParams, MAX_PAIRS, ParamError};
 pub struct Constrained {
     params: ConstrainedParams,
     pairs: Pairs,
+    gaps: Gaps,
     problem: Problem,
     solver: Solver,
     /// The least give when the pairs cannot all be met.
@@ -86,6 +90,7 @@ impl Constrained {
         Self {
             params,
             pairs: Pairs::default(),
+            gaps: Gaps::default(),
             problem: Problem::default(),
             solver: Solver::default(),
             least_solver: Solver::default(),
@@ -102,6 +107,11 @@ impl Constrained {
     /// task within the least give), for benchmarks.
     pub fn problem(&self) -> &Problem {
         &self.problem
+    }
+
+    /// The closing gaps the last step pulled the arm out of.
+    pub fn gaps(&self) -> impl Iterator<Item = &Gap> {
+        self.gaps.iter()
     }
 
     /// The pairs constrained in the last step.
@@ -133,6 +143,7 @@ impl Constrained {
         }
         let p = self.params;
         self.pairs.find(s, &p);
+        self.gaps.find(s, self.pairs.as_slice(), &p);
         let (lambda, task, wanted) = match objective {
             Objective::Task(dx) => {
                 let (lambda, v) = self.task_cost(s, n, &dx);
@@ -287,6 +298,20 @@ impl Constrained {
                     self.problem.add_g(i, k, w * pair.row[i] * pair.row[k]);
                 }
                 self.problem.add_a(i, -w * v * pair.row[i]);
+            }
+        }
+        for g in self.gaps.iter() {
+            // w |J_e qd - v|^2: G += w J_e^T J_e, a -= w J_e^T v.
+            let w = scale * g.weight;
+            let jv =
+                |i: usize| g.jacobian[(0, i)] * g.velocity.x + g.jacobian[(1, i)] * g.velocity.y;
+            for i in 0..n {
+                for k in i..n {
+                    let jj = g.jacobian[(0, i)] * g.jacobian[(0, k)]
+                        + g.jacobian[(1, i)] * g.jacobian[(1, k)];
+                    self.problem.add_g(i, k, w * jj);
+                }
+                self.problem.add_a(i, -w * jv(i));
             }
         }
         if p.limit_band_rad > 0.0 {

@@ -49,6 +49,25 @@ pub struct ConstrainedParams {
     /// weights are the squared lever arms, 1e4 to 1e6 mm^2, so it acts mostly in the
     /// null space). Typical: 200.
     pub limit_weight: f64,
+    /// A gap between two obstacles that a link crosses counts when its surfaces
+    /// will be `2 d_s` apart (at their closing speed) within the time the arm
+    /// beyond the crossing takes to come back through at `gap_thread_mm_s`, plus
+    /// this margin, s (0: gaps are not looked at). Typical: 2.
+    pub gap_warn_s: f64,
+    /// The speed at which the arm is taken to thread back out of a gap, for the
+    /// warning time (slower than `gap_speed_mm_s`: the dampers and the joint
+    /// limits slow it), mm/s. Typical: 100.
+    pub gap_thread_mm_s: f64,
+    /// The speed asked of the crossing link's distal end towards the gap's middle,
+    /// mm/s. Typical: 300.
+    pub gap_speed_mm_s: f64,
+    /// How far past the gap's middle (to the base's side) that end is asked to go,
+    /// mm. Typical: 30.
+    pub gap_past_mm: f64,
+    /// Weight of that wish against the task (per (mm/s)^2, like the task's), at
+    /// half the warning time and less; it falls to 0 at the warning time.
+    /// Typical: 30.
+    pub gap_weight: f64,
 }
 
 impl Default for ConstrainedParams {
@@ -68,6 +87,11 @@ impl Default for ConstrainedParams {
             limit_speed_rad_s: 1.0,
             comfort_weight: 0.05,
             limit_weight: 200.0,
+            gap_warn_s: 2.0,
+            gap_thread_mm_s: 100.0,
+            gap_speed_mm_s: 300.0,
+            gap_past_mm: 30.0,
+            gap_weight: 30.0,
         }
     }
 }
@@ -129,6 +153,11 @@ impl ConstrainedParams {
             ("limit_speed_rad_s", p.limit_speed_rad_s),
             ("comfort_weight", p.comfort_weight),
             ("limit_weight", p.limit_weight),
+            ("gap_warn_s", p.gap_warn_s),
+            ("gap_speed_mm_s", p.gap_speed_mm_s),
+            ("gap_thread_mm_s", p.gap_thread_mm_s),
+            ("gap_past_mm", p.gap_past_mm),
+            ("gap_weight", p.gap_weight),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return e(what, v, "must be finite and >= 0");

@@ -256,3 +256,93 @@ proptest! {
         prop_assert!(moving > 0.0, "nothing given where nothing fits: {moving}");
     }
 }
+
+/// Two obstacles either side of link 3's middle, `gap_mm` apart at the surfaces,
+/// each moving towards the other (`closing` > 0) or away at `closing` mm/s.
+fn gap_around_link_3(q: &Joints, gap_mm: f64, closing: f64) -> ([Obstacle; 2], Point, Point) {
+    let a = arm();
+    let f = a.model.frames(q);
+    let (p0, p1) = f.link(3);
+    let mid = (p0 + p1) / 2.0;
+    let e = (p1 - p0).normalize();
+    let n = Point::new(-e.y, e.x);
+    let r = 25.0;
+    let off = r + gap_mm / 2.0;
+    let o = |sign: f64| Obstacle {
+        centre: mid + n * (sign * off),
+        radius: r,
+        velocity: n * (-sign * closing),
+    };
+    ([o(1.0), o(-1.0)], mid, n)
+}
+
+#[test]
+fn a_closing_gap_that_a_link_crosses_pulls_the_link_back_through_it() {
+    let a = arm();
+    let q = q0();
+    let f = a.model.frames(&q);
+    let j = a.model.jacobian(&f);
+    // The gap, 60 mm wide, closes at 2 x 20 mm/s: 1.25 s to 2 d_s.
+    let (obs, mid, _) = gap_around_link_3(&q, 60.0, 20.0);
+    // The task asks the hand further out, along the arm.
+    let out_dir = (f.end_effector() - mid).normalize();
+    let dx = Pose::new(out_dir.x * 0.2, out_dir.y * 0.2, 0.0);
+    let along = |c: &Joints| {
+        let g = a.model.frames(c);
+        (g.origin(3) - mid).dot(&(f.link(3).1 - f.link(3).0).normalize())
+    };
+    let before = along(&q);
+
+    let mut m = Constrained::new(ConstrainedParams::default());
+    let out = m.track(&step(&a, &f, &j, &q, &obs, 0.001), dx);
+    let gaps: Vec<_> = m.gaps().copied().collect();
+    assert_eq!(gaps.len(), 1, "{gaps:?}");
+    assert_eq!(gaps[0].link, 3);
+    assert!(
+        gaps[0].closes_in_s > 1.2 && gaps[0].closes_in_s < 1.3,
+        "{:?}",
+        gaps[0]
+    );
+    assert!(gaps[0].weight > 0.0);
+    let pulled = along(&out.command) - before;
+
+    let off = ConstrainedParams {
+        gap_warn_s: 0.0,
+        ..ConstrainedParams::default()
+    };
+    let mut m = Constrained::new(off);
+    let out = m.track(&step(&a, &f, &j, &q, &obs, 0.001), dx);
+    assert_eq!(m.gaps().count(), 0);
+    let free = along(&out.command) - before;
+    // O_3 (link 3's far end) moves back towards the gap with the wish, and not
+    // without it (the task takes it further out).
+    assert!(
+        pulled < -1e-3,
+        "with the wish O_3 moved {pulled} mm along the link"
+    );
+    assert!(
+        free > pulled + 1e-3,
+        "without: {free} mm, with: {pulled} mm"
+    );
+}
+
+#[test]
+fn an_opening_gap_or_one_no_link_crosses_asks_nothing() {
+    let a = arm();
+    let q = q0();
+    let f = a.model.frames(&q);
+    let j = a.model.jacobian(&f);
+    let dx = Pose::new(0.1, 0.0, 0.0);
+    let mut m = Constrained::new(ConstrainedParams::default());
+    // Opening at 2 x 20 mm/s.
+    let (obs, _, n) = gap_around_link_3(&q, 60.0, -20.0);
+    m.track(&step(&a, &f, &j, &q, &obs, 0.001), dx);
+    assert_eq!(m.gaps().count(), 0);
+    // Closing, but both beside the link (moved 60 mm off it along the normal).
+    let (mut obs, _, _) = gap_around_link_3(&q, 60.0, 20.0);
+    for o in &mut obs {
+        o.centre += n * 115.0;
+    }
+    m.track(&step(&a, &f, &j, &q, &obs, 0.001), dx);
+    assert_eq!(m.gaps().count(), 0);
+}

@@ -297,7 +297,7 @@ pub struct ConstrainedSection {
     pub gap_speed_mm_s: f64,
     /// Speed the arm is taken to thread back out at, for the warning time, mm/s.
     pub gap_thread_mm_s: f64,
-    /// How far past the gap's middle that end is asked to go, mm.
+    /// How far past the crossing that end is asked to go, mm.
     pub gap_past_mm: f64,
     /// Weight of the gap's wish against the task.
     pub gap_weight: f64,

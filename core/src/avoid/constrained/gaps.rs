@@ -4,8 +4,11 @@
 //! pairs cannot all be met, and sliding along the link (the only way out) changes
 //! no distance until its end is out. So the arm is asked, before the gap closes,
 //! to thread back through it: the distal end of the first link (from the base)
-//! that crosses the line between the two centres inside the gap moves towards the
-//! gap's middle and a little past it to the base's side. When that end is through,
+//! that crosses the line between the two centres inside the gap moves back along
+//! its link, towards the link's base, until it is a little past the crossing (so
+//! the crossing slides out along the link, and the link turns into neither
+//! obstacle; a first version pulled the end towards the gap's middle, which turned
+//! a link that crossed at a slant into the obstacles). When that end is through,
 //! the next link crosses and its end is pulled, and so on until the arm is out.
 //!
 //! A gap counts when its surfaces will be `2 d_s` apart, at their present
@@ -135,7 +138,7 @@ fn gap(s: &Step<'_>, a: usize, b: usize, p: &ConstrainedParams) -> Option<Gap> {
     // The bridge's normal, and the first link crossing the bridge inside the gap.
     let nb = Point::new(-e.y, e.x);
     let frames = s.frames;
-    let (link, end, side, t) = (1..=frames.links()).find_map(|k| {
+    let (link, end, t) = (1..=frames.links()).find_map(|k| {
         let (p0, p1) = frames.link(k);
         let (s0, s1) = (nb.dot(&(p0 - oa.centre)), nb.dot(&(p1 - oa.centre)));
         if s0 * s1 >= 0.0 && !(s0 == 0.0 && s1 != 0.0) {
@@ -144,7 +147,7 @@ fn gap(s: &Step<'_>, a: usize, b: usize, p: &ConstrainedParams) -> Option<Gap> {
         let t = s0 / (s0 - s1);
         let x = p0 + (p1 - p0) * t;
         let along = e.dot(&(x - oa.centre));
-        (along > oa.radius && along < len - ob.radius).then_some((k, p1, s1.signum(), t))
+        (along > oa.radius && along < len - ob.radius).then_some((k, p1, t))
     })?;
     // The arm beyond the crossing must come back through the gap before it closes.
     let lengths = s.model.lengths();
@@ -153,20 +156,23 @@ fn gap(s: &Step<'_>, a: usize, b: usize, p: &ConstrainedParams) -> Option<Gap> {
     if closes_in_s >= warn_s {
         return None;
     }
-    let middle = oa.centre + e * (oa.radius + width / 2.0);
-    let aim = middle - nb * (side * p.gap_past_mm);
-    let to = aim - end;
-    let dist = to.norm();
-    if dist <= 1e-9 {
+    // Back along the link, towards its base: the crossing slides out along it
+    // and the link turns into neither obstacle. The end goes `gap_past_mm` past
+    // the crossing (slower for the last bit: what reaches that in 0.2 s).
+    let (p0, _) = frames.link(link);
+    let back = p0 - end;
+    let link_len = back.norm();
+    if link_len <= 1e-9 {
         return None;
     }
+    let to_go = (1.0 - t) * link_len + p.gap_past_mm;
+    let velocity = back / link_len * p.gap_speed_mm_s.min(to_go / 0.2);
     let urgency = ((warn_s - closes_in_s) / (p.gap_warn_s / 2.0)).clamp(0.0, 1.0);
     Some(Gap {
         obstacles: (a, b),
         link,
         point: end,
-        // Slower for the last bit: at most what reaches the aim in 0.2 s.
-        velocity: to / dist * p.gap_speed_mm_s.min(dist / 0.2),
+        velocity,
         closes_in_s,
         weight: p.gap_weight * urgency,
         jacobian: s.model.point_jacobian(frames, link, end),

@@ -26,8 +26,9 @@
 //! joint limit or another obstacle), the arm keeps the joint limits and violates the
 //! pairs as little as it can, lexicographically: first the least common give
 //! `sigma >= 0` (`row + |row| sigma >= b`, so every pair gives the same joint speed
-//! along its unit row) whatever the task, then the task with every pair given
-//! `sigma`. [`MethodOutput::relaxed`] reports it. (Until 2026-12-15 one QP weighed
+//! along its unit row) whatever the task; then, with the pairs that set `sigma`
+//! (by their multipliers) kept at it, the least common give of the others; then the
+//! task with each pair given what it gives at that solution. [`MethodOutput::relaxed`] reports it. (Until 2026-12-15 one QP weighed
 //! the slack against the task, 1e6 times heavier; its slack column was a few
 //! thousandths after the solver normalised the rows, at a weight of 1e11 or more,
 //! and the solver took it for dependent: it reported a feasible problem infeasible
@@ -69,6 +70,8 @@ pub struct Constrained {
     solver: Solver,
     /// The least give when the pairs cannot all be met.
     least_solver: Solver,
+    /// The least give of the pairs that did not set it.
+    spread_solver: Solver,
     /// The task within that give.
     within_solver: Solver,
 }
@@ -94,6 +97,7 @@ impl Constrained {
             problem: Problem::default(),
             solver: Solver::default(),
             least_solver: Solver::default(),
+            spread_solver: Solver::default(),
             within_solver: Solver::default(),
         }
     }
@@ -334,7 +338,11 @@ impl Constrained {
 
     /// Joint boxes, then the pairs, relaxed as `relax` says.
     fn push_constraints(&mut self, s: &Step<'_>, n: usize, relax: Relax) {
-        let width = if relax == Relax::Slack { n + 1 } else { n };
+        let width = if matches!(relax, Relax::Slack { .. }) {
+            n + 1
+        } else {
+            n
+        };
         let m = self.params.joint_margin_rad;
         let mut row = [0.0; MAX_VARS];
         for i in 0..n {
@@ -347,7 +355,7 @@ impl Constrained {
             row[i] = -1.0;
             let _ = self.problem.push(&row[..width], -hi, box_key(i) + 1);
         }
-        for pair in self.pairs.as_slice() {
+        for (k, pair) in self.pairs.as_slice().iter().enumerate() {
             if pair.distance_mm >= self.params.influence_mm {
                 continue;
             }
@@ -356,16 +364,29 @@ impl Constrained {
             // The slack and the give are along the row's unit normal (rad/s), the
             // unit the solver works in: every pair gives the same joint speed.
             let norm = row[..n].iter().map(|v| v * v).sum::<f64>().sqrt();
+            let slack = matches!(relax, Relax::Slack { fixed, .. } if fixed & (1 << k) == 0);
             let bound = match relax {
-                Relax::No | Relax::Slack => pair.bound,
-                Relax::Give(sigma) => pair.bound - norm * sigma,
+                Relax::No => pair.bound,
+                Relax::Slack { fixed, sigma } => {
+                    if fixed & (1 << k) == 0 {
+                        pair.bound
+                    } else {
+                        pair.bound - norm * (sigma * (1.0 + 1e-6) + 1e-9)
+                    }
+                }
+                // Each pair gives only what it gives at the least-give solution
+                // `x` (at most sigma), and a hair more for the solver's tolerances.
+                Relax::AsAt { x, sigma } => {
+                    let at: f64 = (0..n).map(|i| pair.row[i] * x[i]).sum();
+                    pair.bound.min(at) - norm * (sigma * 1e-6 + 1e-9)
+                }
             };
-            if relax == Relax::Slack {
+            if slack {
                 row[n] = norm;
             }
             let _ = self.problem.push(&row[..width], bound, pair.key);
         }
-        if relax == Relax::Slack {
+        if width > n {
             row[..width].fill(0.0);
             row[n] = 1.0;
             let _ = self.problem.push(&row[..width], 0.0, SLACK_KEY);
@@ -374,7 +395,8 @@ impl Constrained {
 
     /// When the pairs cannot all be met, lexicographically: first the least common
     /// give `sigma` (rad/s along each pair's unit row) that the joint limits allow,
-    /// whatever the task, then the task within that give. `None` when neither
+    /// whatever the task; then the least give of the pairs that did not set it;
+    /// then the task within each pair's give. `None` when neither
     /// solves (then the caller holds).
     fn relaxed(&mut self, s: &Step<'_>, n: usize) -> Option<Answer> {
         let mut g = [[0.0; MAX_VARS]; MAX_VARS];
@@ -391,11 +413,58 @@ impl Constrained {
             self.problem.add_g(i, i, LEAST_MOTION_WEIGHT);
         }
         self.problem.add_g(n, n, 1.0);
-        self.push_constraints(s, n, Relax::Slack);
+        self.push_constraints(
+            s,
+            n,
+            Relax::Slack {
+                fixed: 0,
+                sigma: 0.0,
+            },
+        );
         self.least_solver.solve(&self.problem).ok()?;
         let sigma = self.least_solver.x()[n].max(0.0);
-        // 2. The task with every pair given sigma (and a hair more, so the solver's
-        // tolerances do not find the least give infeasible).
+        let mut x = [0.0; MAX_JOINTS];
+        x[..n].copy_from_slice(&self.least_solver.x()[..n]);
+        // 1b. The pairs that set sigma (active) keep it; the others get a second,
+        // least common give of their own. Without this round a pair that the joints
+        // could meet gave as much as the pinched one (sigma along its row, the more
+        // the longer its lever), and the task used it: suite-4-0197, a distal link
+        // 37.7 mm into an obstacle while a proximal one was pinched.
+        // A pair sets sigma by its share of it: stationarity in sigma is
+        // sigma = sum of multiplier * |row| over the active pairs. (A pair active
+        // only because the least motion meets it exactly has a share of the order
+        // of LEAST_MOTION_WEIGHT.)
+        let mut fixed = 0u64;
+        let solver = &self.least_solver;
+        for (&c, &u) in solver.active().iter().zip(solver.multipliers()) {
+            let key = self.problem.key(c);
+            if let Some(k) = self.pairs.as_slice().iter().position(|p| p.key == key) {
+                let norm = self.pairs.as_slice()[k].row[..n]
+                    .iter()
+                    .map(|v| v * v)
+                    .sum::<f64>()
+                    .sqrt();
+                if u * norm >= SETS_GIVE_SHARE * sigma {
+                    fixed |= 1 << k;
+                }
+            }
+        }
+        let mut give = sigma;
+        if fixed != 0 {
+            self.problem.reset(n + 1).ok()?;
+            for i in 0..n {
+                self.problem.add_g(i, i, LEAST_MOTION_WEIGHT);
+            }
+            self.problem.add_g(n, n, 1.0);
+            self.push_constraints(s, n, Relax::Slack { fixed, sigma });
+            if self.spread_solver.solve(&self.problem).is_ok() {
+                x[..n].copy_from_slice(&self.spread_solver.x()[..n]);
+                give = give.max(self.spread_solver.x()[n]);
+            }
+        }
+        // 2. The task with each pair given what it gives at that solution (no more
+        // than sigma, nothing when it is met there), and a hair more so the
+        // solver's tolerances do not find the least give infeasible.
         self.problem.reset(n).ok()?;
         for i in 0..n {
             for k in i..n {
@@ -403,7 +472,7 @@ impl Constrained {
             }
             self.problem.add_a(i, a[i]);
         }
-        self.push_constraints(s, n, Relax::Give(sigma * (1.0 + 1e-6) + 1e-9));
+        self.push_constraints(s, n, Relax::AsAt { x, sigma: give });
         match self.within_solver.solve(&self.problem) {
             Ok(_) => Some(Answer::Within),
             Err(_) => Some(Answer::Least),
@@ -416,15 +485,31 @@ impl Constrained {
 /// and positive, so the problem is strictly convex.
 const LEAST_MOTION_WEIGHT: f64 = 1e-6;
 
+/// A pair whose multiplier gives at least this share of the least give sets it
+/// (and keeps it); the others get a give of their own.
+const SETS_GIVE_SHARE: f64 = 0.01;
+
 /// How the pairs' constraints are relaxed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Relax {
     /// Not at all.
     No,
-    /// By a common slack, variable `n`, along each row's unit normal (rad/s).
-    Slack,
-    /// By this much, along each row's unit normal (rad/s).
-    Give(f64),
+    /// By a common slack, variable `n`, along each row's unit normal (rad/s), but
+    /// the pairs in `fixed` (bit `k`: the tick's pair `k`) by `sigma`, rad/s.
+    Slack {
+        /// The pairs whose give is fixed.
+        fixed: u64,
+        /// Their give, rad/s.
+        sigma: f64,
+    },
+    /// Each pair to what it is at the joint velocity `x` (rad/s) if that is less,
+    /// and by a hair (relative to the least give `sigma`, rad/s) more.
+    AsAt {
+        /// The least-give solution's joint velocity, rad/s.
+        x: [f64; MAX_JOINTS],
+        /// The least give, rad/s.
+        sigma: f64,
+    },
 }
 
 /// Which solve's answer a step takes.

@@ -58,10 +58,10 @@ pub struct ConstrainedParams {
     /// warning time (slower than `gap_speed_mm_s`: the dampers and the joint
     /// limits slow it), mm/s. Typical: 100.
     pub gap_thread_mm_s: f64,
-    /// The speed asked of the crossing link's distal end towards the gap's middle,
+    /// The speed asked of the crossing link's distal end back along the link,
     /// mm/s. Typical: 300.
     pub gap_speed_mm_s: f64,
-    /// How far past the gap's middle (to the base's side) that end is asked to go,
+    /// How far past the crossing (to the base's side) that end is asked to go,
     /// mm. Typical: 30.
     pub gap_past_mm: f64,
     /// Weight of that wish against the task (per (mm/s)^2, like the task's), at

@@ -346,3 +346,54 @@ fn an_opening_gap_or_one_no_link_crosses_asks_nothing() {
     m.track(&step(&a, &f, &j, &q, &obs, 0.001), dx);
     assert_eq!(m.gaps().count(), 0);
 }
+
+/// Regression (suite-4-0197): when a proximal link was pinched, every pair gave
+/// the pinched pair's give along its row, and the task drove a distal link, whose
+/// pair the other joints could meet, 37.7 mm into its obstacle.
+#[test]
+fn a_pinch_lets_no_other_pair_give() {
+    let a = arm();
+    let q = q0();
+    let f = a.model.frames(&q);
+    let j = a.model.jacobian(&f);
+    // Link 2 between two obstacles 5 mm off it, closing on it at 50 mm/s each:
+    // the pairs cannot all be met.
+    let (p0, p1) = f.link(2);
+    let mid = (p0 + p1) / 2.0;
+    let e = (p1 - p0).normalize();
+    let n = Point::new(-e.y, e.x);
+    let pinch = |sign: f64| Obstacle {
+        centre: mid + n * (sign * 30.0),
+        radius: 25.0,
+        velocity: n * (-sign * 50.0),
+    };
+    // An obstacle 6 mm off the end-effector's link, coming at it at 100 mm/s.
+    let (d0, d1) = f.link(6);
+    let dm = (d0 + d1) / 2.0;
+    let de = (d1 - d0).normalize();
+    let dn = Point::new(-de.y, de.x);
+    let distal = Obstacle {
+        centre: dm + dn * 31.0,
+        radius: 25.0,
+        velocity: dn * -100.0,
+    };
+    let obs = [pinch(1.0), pinch(-1.0), distal];
+    // The task asks the hand towards the distal obstacle.
+    let dx = Pose::new(dn.x * 0.2, dn.y * 0.2, 0.0);
+    let dt = 0.001;
+    let mut m = Constrained::new(ConstrainedParams::default());
+    let out = m.track(&step(&a, &f, &j, &q, &obs, dt), dx);
+    assert!(out.relaxed, "the pinch must be infeasible: {out:?}");
+    let qd = (out.command - q) / dt;
+    let p = m
+        .pairs()
+        .iter()
+        .find(|p| p.obstacle == 2 && p.link == 6)
+        .expect("the distal pair");
+    let rate: f64 = (0..6).map(|i| p.row[i] * qd[i]).sum();
+    assert!(
+        rate >= p.bound - 1e-3,
+        "the distal pair gave: its distance changes at {rate} mm/s, bound {} mm/s",
+        p.bound
+    );
+}

@@ -15,8 +15,9 @@
 //! closing speed, within the time the arm beyond the crossing needs to come back
 //! through at [`ConstrainedParams::gap_thread_mm_s`], plus
 //! [`ConstrainedParams::gap_warn_s`]; the wish's weight grows from 0 then to
-//! [`ConstrainedParams::gap_weight`] half the margin later. It is a wish (a cost term), not a constraint: the dampers stay the
-//! guarantee, and the pull only keeps the arm from being where they cannot hold.
+//! [`ConstrainedParams::gap_weight`] half the margin later. It is a wish (a cost
+//! term), not a constraint: the dampers stay the guarantee, and the pull only keeps
+//! the arm from being where they cannot hold.
 //! Only obstacles already paired with a link (within the comfort distance) are
 //! looked at, at most [`CANDIDATES`] of them, so the cost per tick is bounded.
 
@@ -49,17 +50,31 @@ pub struct Gap {
     pub jacobian: PointJacobian,
 }
 
+impl Gap {
+    fn empty() -> Self {
+        Self {
+            obstacles: (0, 0),
+            link: 0,
+            point: Point::new(0.0, 0.0),
+            velocity: Point::new(0.0, 0.0),
+            closes_in_s: 0.0,
+            weight: 0.0,
+            jacobian: PointJacobian::zeros(),
+        }
+    }
+}
+
 /// The gaps of one tick.
 #[derive(Debug, Clone)]
 pub(super) struct Gaps {
-    gaps: [Option<Gap>; MAX_GAPS],
+    gaps: [Gap; MAX_GAPS],
     len: usize,
 }
 
 impl Default for Gaps {
     fn default() -> Self {
         Self {
-            gaps: [None; MAX_GAPS],
+            gaps: [Gap::empty(); MAX_GAPS],
             len: 0,
         }
     }
@@ -67,7 +82,7 @@ impl Default for Gaps {
 
 impl Gaps {
     pub(super) fn iter(&self) -> impl Iterator<Item = &Gap> {
-        self.gaps[..self.len].iter().flatten()
+        self.gaps[..self.len].iter()
     }
 
     /// Finds the closing gaps of `s` between the obstacles of `pairs`, most urgent
@@ -100,18 +115,19 @@ impl Gaps {
 
     fn insert(&mut self, g: Gap) {
         if self.len < MAX_GAPS {
-            self.gaps[self.len] = Some(g);
+            self.gaps[self.len] = g;
             self.len += 1;
             return;
         }
         // Full: replace the least urgent if this one is more urgent.
-        let (k, least) = self.gaps[..self.len]
+        let (k, least) = self
+            .gaps
             .iter()
             .enumerate()
-            .map(|(k, x)| (k, x.map_or(f64::INFINITY, |x| x.closes_in_s)))
+            .map(|(k, x)| (k, x.closes_in_s))
             .fold((0, f64::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a });
         if g.closes_in_s < least {
-            self.gaps[k] = Some(g);
+            self.gaps[k] = g;
         }
     }
 }

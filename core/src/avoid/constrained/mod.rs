@@ -28,9 +28,10 @@
 //! `sigma >= 0` (`row + |row| sigma >= b`, so every pair gives the same joint speed
 //! along its unit row) whatever the task; then, with the pairs that set `sigma`
 //! (by their multipliers) kept at it, the least common give of the others; then the
-//! task with each pair given what it gives at that solution. [`MethodOutput::relaxed`] reports it. (Until 2026-12-15 one QP weighed
-//! the slack against the task, 1e6 times heavier; its slack column was a few
-//! thousandths after the solver normalised the rows, at a weight of 1e11 or more,
+//! task with each pair given what it gives at that solution.
+//! [`MethodOutput::relaxed`] reports it. (Until 2026-12-15 one QP weighed the slack
+//! against the task, 1e6 times heavier; its slack column was a few thousandths
+//! after the solver normalised the rows, at a weight of 1e11 or more,
 //! and the solver took it for dependent: it reported a feasible problem infeasible
 //! and the arm held still while an obstacle came on, suite-2-0170 and -0186.)
 //!
@@ -363,16 +364,15 @@ impl Constrained {
             row[..n].copy_from_slice(&pair.row[..n]);
             // The slack and the give are along the row's unit normal (rad/s), the
             // unit the solver works in: every pair gives the same joint speed.
-            let norm = row[..n].iter().map(|v| v * v).sum::<f64>().sqrt();
-            let slack = matches!(relax, Relax::Slack { fixed, .. } if fixed & (1 << k) == 0);
+            let norm = pair.row_norm;
             let bound = match relax {
                 Relax::No => pair.bound,
-                Relax::Slack { fixed, sigma } => {
-                    if fixed & (1 << k) == 0 {
-                        pair.bound
-                    } else {
-                        pair.bound - norm * (sigma * (1.0 + 1e-6) + 1e-9)
-                    }
+                Relax::Slack { fixed, sigma } if fixed & (1 << k) != 0 => {
+                    pair.bound - norm * (sigma * (1.0 + 1e-6) + 1e-9)
+                }
+                Relax::Slack { .. } => {
+                    row[n] = norm;
+                    pair.bound
                 }
                 // Each pair gives only what it gives at the least-give solution
                 // `x` (at most sigma), and a hair more for the solver's tolerances.
@@ -381,9 +381,6 @@ impl Constrained {
                     pair.bound.min(at) - norm * (sigma * 1e-6 + 1e-9)
                 }
             };
-            if slack {
-                row[n] = norm;
-            }
             let _ = self.problem.push(&row[..width], bound, pair.key);
         }
         if width > n {
@@ -391,6 +388,18 @@ impl Constrained {
             row[n] = 1.0;
             let _ = self.problem.push(&row[..width], 0.0, SLACK_KEY);
         }
+    }
+
+    /// Poses `min give^2 + LEAST_MOTION_WEIGHT |qd|^2` over `(qd, give)` (variable
+    /// `n` is the give), the pairs in `fixed` given `sigma` instead.
+    fn least_give_problem(&mut self, s: &Step<'_>, n: usize, fixed: u64, sigma: f64) -> Option<()> {
+        self.problem.reset(n + 1).ok()?;
+        for i in 0..n {
+            self.problem.add_g(i, i, LEAST_MOTION_WEIGHT);
+        }
+        self.problem.add_g(n, n, 1.0);
+        self.push_constraints(s, n, Relax::Slack { fixed, sigma });
+        Some(())
     }
 
     /// When the pairs cannot all be met, lexicographically: first the least common
@@ -408,24 +417,12 @@ impl Constrained {
             a[i] = self.problem.a(i);
         }
         // 1. min sigma^2 + LEAST_MOTION_WEIGHT |qd|^2 over (qd, sigma).
-        self.problem.reset(n + 1).ok()?;
-        for i in 0..n {
-            self.problem.add_g(i, i, LEAST_MOTION_WEIGHT);
-        }
-        self.problem.add_g(n, n, 1.0);
-        self.push_constraints(
-            s,
-            n,
-            Relax::Slack {
-                fixed: 0,
-                sigma: 0.0,
-            },
-        );
+        self.least_give_problem(s, n, 0, 0.0)?;
         self.least_solver.solve(&self.problem).ok()?;
         let sigma = self.least_solver.x()[n].max(0.0);
         let mut x = [0.0; MAX_JOINTS];
         x[..n].copy_from_slice(&self.least_solver.x()[..n]);
-        // 1b. The pairs that set sigma (active) keep it; the others get a second,
+        // 1b. The pairs that set sigma keep it; the others get a second,
         // least common give of their own. Without this round a pair that the joints
         // could meet gave as much as the pinched one (sigma along its row, the more
         // the longer its lever), and the task used it: suite-4-0197, a distal link
@@ -438,25 +435,16 @@ impl Constrained {
         let solver = &self.least_solver;
         for (&c, &u) in solver.active().iter().zip(solver.multipliers()) {
             let key = self.problem.key(c);
-            if let Some(k) = self.pairs.as_slice().iter().position(|p| p.key == key) {
-                let norm = self.pairs.as_slice()[k].row[..n]
-                    .iter()
-                    .map(|v| v * v)
-                    .sum::<f64>()
-                    .sqrt();
-                if u * norm >= SETS_GIVE_SHARE * sigma {
-                    fixed |= 1 << k;
-                }
+            let pairs = self.pairs.as_slice();
+            if let Some(k) = pairs.iter().position(|p| p.key == key)
+                && u * pairs[k].row_norm >= SETS_GIVE_SHARE * sigma
+            {
+                fixed |= 1 << k;
             }
         }
         let mut give = sigma;
         if fixed != 0 {
-            self.problem.reset(n + 1).ok()?;
-            for i in 0..n {
-                self.problem.add_g(i, i, LEAST_MOTION_WEIGHT);
-            }
-            self.problem.add_g(n, n, 1.0);
-            self.push_constraints(s, n, Relax::Slack { fixed, sigma });
+            self.least_give_problem(s, n, fixed, sigma)?;
             if self.spread_solver.solve(&self.problem).is_ok() {
                 x[..n].copy_from_slice(&self.spread_solver.x()[..n]);
                 give = give.max(self.spread_solver.x()[n]);

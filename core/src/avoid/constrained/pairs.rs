@@ -31,6 +31,8 @@ pub struct Pair {
     pub normal: Point,
     /// `n^T J_p`: the rate at which the distance grows per unit joint velocity, mm/rad.
     pub row: [f64; MAX_JOINTS],
+    /// `|row|`, mm/rad: the relaxed solve gives along the unit row.
+    pub row_norm: f64,
     /// The damper's bound on `row . qd`, mm/s.
     pub bound: f64,
     /// The QP key (the same pair keeps its key from tick to tick).
@@ -45,6 +47,7 @@ impl Pair {
         point: Point::new(0.0, 0.0),
         normal: Point::new(0.0, 0.0),
         row: [0.0; MAX_JOINTS],
+        row_norm: 0.0,
         bound: 0.0,
         key: 0,
     };
@@ -126,6 +129,8 @@ impl Pairs {
             for i in 0..MAX_JOINTS {
                 pair.row[i] = pair.normal.x * jp[(0, i)] + pair.normal.y * jp[(1, i)];
             }
+            // Columns past the link are 0: the same as the norm over the arm's joints.
+            pair.row_norm = pair.row.iter().map(|v| v * v).sum::<f64>().sqrt();
             // d_dot = n . (J_p qd - u) >= -xi (d - d_s) / (d_i - d_s).
             let u = if o.velocity.x.is_finite() && o.velocity.y.is_finite() {
                 o.velocity

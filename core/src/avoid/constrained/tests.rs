@@ -45,6 +45,13 @@ fn step<'a>(
     }
 }
 
+/// The middle of link `k` and its unit normal (the link's direction turned +90°).
+fn middle_and_normal(f: &crate::arm::Frames, k: usize) -> (Point, Point) {
+    let (s, e) = f.link(k);
+    let t = (e - s).normalize();
+    ((s + e) / 2.0, Point::new(-t.y, t.x))
+}
+
 fn q0() -> Joints {
     joints_from(&[0.3, 0.3, 0.6, 0.5, 0.5, 0.8]).expect("joints")
 }
@@ -121,12 +128,7 @@ fn the_damper_pushes_a_link_away_from_an_obstacle_that_comes_at_it() {
     let q = q0();
     let f = a.model.frames(&q);
     let j = a.model.jacobian(&f);
-    let (s, e) = f.link(3);
-    let mid = (s + e) / 2.0;
-    let out_dir = {
-        let t = (e - s).normalize();
-        Point::new(-t.y, t.x)
-    };
+    let (mid, out_dir) = middle_and_normal(&f, 3);
     let p = ConstrainedParams::default();
     // 8 mm from the link's surface, coming straight at it at 20 mm/s.
     let o = Obstacle {
@@ -173,10 +175,7 @@ fn an_obstacle_driving_through_the_still_arm_is_let_past_and_the_arm_comes_back(
     let a = arm();
     let home = q0();
     let f = a.model.frames(&home);
-    let (s, e) = f.link(4);
-    let mid = (s + e) / 2.0;
-    let t = (e - s).normalize();
-    let n = Point::new(-t.y, t.x);
+    let (mid, n) = middle_and_normal(&f, 4);
     let mut m = Constrained::new(ConstrainedParams::default());
     let dt = 0.001;
     let mut q = home;
@@ -229,9 +228,7 @@ proptest! {
         let j = a.model.jacobian(&f);
         let (s, e) = f.link(link);
         prop_assume!((e - s).norm() > 50.0);
-        let mid = (s + e) / 2.0;
-        let t = (e - s).normalize();
-        let n = Point::new(-t.y, t.x);
+        let (mid, n) = middle_and_normal(&f, link);
         let r = 20.0;
         let obstacles = [
             Obstacle { centre: mid + n * (r + gap), radius: r, velocity: -n * speed },
@@ -257,15 +254,16 @@ proptest! {
     }
 }
 
-/// Two obstacles either side of link 3's middle, `gap_mm` apart at the surfaces,
-/// each moving towards the other (`closing` > 0) or away at `closing` mm/s.
-fn gap_around_link_3(q: &Joints, gap_mm: f64, closing: f64) -> ([Obstacle; 2], Point, Point) {
-    let a = arm();
-    let f = a.model.frames(q);
-    let (p0, p1) = f.link(3);
-    let mid = (p0 + p1) / 2.0;
-    let e = (p1 - p0).normalize();
-    let n = Point::new(-e.y, e.x);
+/// Two obstacles of radius 25 mm either side of link `k`'s middle, `gap_mm` apart
+/// at the surfaces, each moving towards the other (`closing` > 0) or away at
+/// `closing` mm/s; with the middle and the normal.
+fn gap_around_link(
+    q: &Joints,
+    k: usize,
+    gap_mm: f64,
+    closing: f64,
+) -> ([Obstacle; 2], Point, Point) {
+    let (mid, n) = middle_and_normal(&arm().model.frames(q), k);
     let r = 25.0;
     let off = r + gap_mm / 2.0;
     let o = |sign: f64| Obstacle {
@@ -283,7 +281,7 @@ fn a_closing_gap_that_a_link_crosses_pulls_the_link_back_through_it() {
     let f = a.model.frames(&q);
     let j = a.model.jacobian(&f);
     // The gap, 60 mm wide, closes at 2 x 20 mm/s: 1.25 s to 2 d_s.
-    let (obs, mid, _) = gap_around_link_3(&q, 60.0, 20.0);
+    let (obs, mid, _) = gap_around_link(&q, 3, 60.0, 20.0);
     // The task asks the hand further out, along the arm.
     let out_dir = (f.end_effector() - mid).normalize();
     let dx = Pose::new(out_dir.x * 0.2, out_dir.y * 0.2, 0.0);
@@ -335,11 +333,11 @@ fn an_opening_gap_or_one_no_link_crosses_asks_nothing() {
     let dx = Pose::new(0.1, 0.0, 0.0);
     let mut m = Constrained::new(ConstrainedParams::default());
     // Opening at 2 x 20 mm/s.
-    let (obs, _, n) = gap_around_link_3(&q, 60.0, -20.0);
+    let (obs, _, n) = gap_around_link(&q, 3, 60.0, -20.0);
     m.track(&step(&a, &f, &j, &q, &obs, 0.001), dx);
     assert_eq!(m.gaps().count(), 0);
     // Closing, but both beside the link (moved 60 mm off it along the normal).
-    let (mut obs, _, _) = gap_around_link_3(&q, 60.0, 20.0);
+    let (mut obs, _, _) = gap_around_link(&q, 3, 60.0, 20.0);
     for o in &mut obs {
         o.centre += n * 115.0;
     }
@@ -358,26 +356,15 @@ fn a_pinch_lets_no_other_pair_give() {
     let j = a.model.jacobian(&f);
     // Link 2 between two obstacles 5 mm off it, closing on it at 50 mm/s each:
     // the pairs cannot all be met.
-    let (p0, p1) = f.link(2);
-    let mid = (p0 + p1) / 2.0;
-    let e = (p1 - p0).normalize();
-    let n = Point::new(-e.y, e.x);
-    let pinch = |sign: f64| Obstacle {
-        centre: mid + n * (sign * 30.0),
-        radius: 25.0,
-        velocity: n * (-sign * 50.0),
-    };
+    let ([upper, lower], _, _) = gap_around_link(&q, 2, 10.0, 50.0);
     // An obstacle 6 mm off the end-effector's link, coming at it at 100 mm/s.
-    let (d0, d1) = f.link(6);
-    let dm = (d0 + d1) / 2.0;
-    let de = (d1 - d0).normalize();
-    let dn = Point::new(-de.y, de.x);
+    let (dm, dn) = middle_and_normal(&f, 6);
     let distal = Obstacle {
         centre: dm + dn * 31.0,
         radius: 25.0,
         velocity: dn * -100.0,
     };
-    let obs = [pinch(1.0), pinch(-1.0), distal];
+    let obs = [upper, lower, distal];
     // The task asks the hand towards the distal obstacle.
     let dx = Pose::new(dn.x * 0.2, dn.y * 0.2, 0.0);
     let dt = 0.001;

@@ -1,6 +1,7 @@
 //! The planner side's motion plan ([`crate::motion`]): after the path choice, a
-//! joint-space path to the grasp point (via the via point beside the via obstacle
-//! for a `C_k`, k >= 2), around the obstacles swept from where they are to where
+//! joint-space path to the grasp point (straight there in joint space first; via
+//! the via point beside the via obstacle of a `C_k`, k >= 2, when no straight path
+//! is found), around the obstacles swept from where they are to where
 //! they are predicted to be at the grasp. Kept while it stays clear and its goal
 //! stays put; planned anew when the choice changes, the goal moves, the remaining
 //! path is no longer clear, or the arm is blocked.
@@ -112,42 +113,90 @@ impl Moving {
                 return Some(*last);
             }
         }
-        let mut goals = [grasp; 2];
-        let mut k = 0;
-        if let PathChoice::Via { obstacle, .. } = plan.choice
-            && obstacle < n
+        // Straight to the grasp in joint space first: the joint-space planner sees
+        // the links and the swept obstacles, which the plane's path choice (eq. 22)
+        // does not, and a via point it must pass through only makes its path longer
+        // (fig12: a 15-configuration detour via C, grasped at 10.25 s; straight, 5
+        // configurations and 9.05 s). The via point is the fallback when no straight
+        // path is found.
+        let via = self.via_goal(&arm, q, plan, now, at_grasp);
+        let mut found = self.shortest(&arm, &limits, q, &[grasp], &shapes, &now[..n]);
+        if found.is_err()
+            && let Some(v) = via
         {
-            let b = (now[obstacle] + at_grasp[obstacle]) / 2.0;
-            let ee = arm.pose(q).xy();
-            let line = plan.grasp_point - ee;
-            let normal = Point::new(-line.y, line.x);
-            if normal.norm() > 1e-9 {
-                let side = if normal.dot(&(b - ee)) >= 0.0 {
-                    1.0
-                } else {
-                    -1.0
-                };
-                let w = b + normal / normal.norm()
-                    * side
-                    * (self.radii[obstacle] + self.params.via_offset_mm);
-                goals[0] = Pose::new(w.x, w.y, self.psi);
-                k = 1;
+            found = self.shortest(&arm, &limits, q, &[v, grasp], &shapes, &now[..n]);
+        }
+        match found {
+            Ok(p) => {
+                self.last = Some((p, plan.choice));
+                self.failed_in_a_row = 0;
+                Some(p)
+            }
+            Err(_) => {
+                self.failures += 1;
+                self.failed_in_a_row += 1;
+                self.last = None;
+                None
             }
         }
-        goals[k] = grasp;
-        // Several seeds, the shortest path kept: one random tree is chaotic in its
-        // inputs (obstacle estimates a few millimetres apart grow different trees,
-        // so the run and the offline loop went different ways round), the shortest
-        // of a few much less so, and it is the better path.
-        let goals = &goals[..=k];
+    }
+
+    /// The via point of a via path: beside the via obstacle (midway between where it
+    /// is and where it will be at the grasp), `via_offset_mm` outside its surface on
+    /// the far side from the line from the end-effector to the grasp point.
+    fn via_goal(
+        &self,
+        arm: &ArmModel,
+        q: &Joints,
+        plan: &PlanOutcome,
+        now: &[Point],
+        at_grasp: &[Point],
+    ) -> Option<Pose> {
+        let PathChoice::Via { obstacle, .. } = plan.choice else {
+            return None;
+        };
+        if obstacle >= now.len().min(at_grasp.len()) {
+            return None;
+        }
+        let b = (now[obstacle] + at_grasp[obstacle]) / 2.0;
+        let ee = arm.pose(q).xy();
+        let line = plan.grasp_point - ee;
+        let normal = Point::new(-line.y, line.x);
+        if normal.norm() <= 1e-9 {
+            return None;
+        }
+        let side = if normal.dot(&(b - ee)) >= 0.0 {
+            1.0
+        } else {
+            -1.0
+        };
+        let w =
+            b + normal / normal.norm() * side * (self.radii[obstacle] + self.params.via_offset_mm);
+        Some(Pose::new(w.x, w.y, self.psi))
+    }
+
+    /// The shortest of [`TRIES`] seeded motion plans through `goals` (see
+    /// [`Moving::attempt`]); gives up after [`GIVE_UP_AFTER`] tries that all failed.
+    /// Several seeds, the shortest path kept: one random tree is chaotic in its
+    /// inputs (obstacle estimates a few millimetres apart grow different trees, so
+    /// the run and the offline loop went different ways round), the shortest of a
+    /// few much less so, and it is the better path.
+    fn shortest(
+        &mut self,
+        arm: &ArmModel,
+        limits: &JointLimits,
+        q: &Joints,
+        goals: &[Pose],
+        shapes: &Shapes,
+        now: &[Point],
+    ) -> Result<MotionPath, MotionError> {
         let mut found = Err(MotionError::StartBlocked);
         let mut best = f64::INFINITY;
         for try_index in 0..TRIES {
             let seed = SEED
                 .wrapping_add(self.failed_in_a_row)
                 .wrapping_add(try_index * SEED_STRIDE);
-            let attempt = self.attempt(&arm, &limits, q, goals, &shapes, &now[..n], seed);
-            match attempt {
+            match self.attempt(arm, limits, q, goals, shapes, now, seed) {
                 Ok(p) => {
                     let len = p.length_rad();
                     if len < best {
@@ -164,19 +213,7 @@ impl Moving {
                 break;
             }
         }
-        match found {
-            Ok(p) => {
-                self.last = Some((p, plan.choice));
-                self.failed_in_a_row = 0;
-                Some(p)
-            }
-            Err(_) => {
-                self.failures += 1;
-                self.failed_in_a_row += 1;
-                self.last = None;
-                None
-            }
-        }
+        found
     }
 
     /// One motion plan from `q` through `goals` with `seed`: against the swept

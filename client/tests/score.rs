@@ -1,5 +1,6 @@
 //! `pursuit simulate` and `pursuit suite`: the offline yardstick. Same seed, same
-//! bytes; `simulate` takes the path `reproduce synthetic` takes; `--set` and refused
+//! bytes; `simulate` with the paper's keys set takes the path `reproduce synthetic`
+//! takes; `--set` and refused
 //! scenes name what is wrong; every suite row reruns alone.
 
 use std::path::{Path, PathBuf};
@@ -7,6 +8,7 @@ use std::process::{Command, Output};
 
 use pursuit_client::reproduction::synthetic;
 use pursuit_client::score::{scene, suite};
+use pursuit_core::scenario::Override;
 use serde_json::Value;
 
 fn pursuit(args: &[&str]) -> Output {
@@ -46,6 +48,14 @@ fn read(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
+/// The keys that make a scenario run the paper's algorithm, as `reproduce` runs it.
+const PAPER: [&str; 4] = [
+    "controller.avoidance=paper",
+    "planner.replan=false",
+    "planner.arc_approach=false",
+    "planner.motion=false",
+];
+
 #[test]
 fn simulate_fig12_is_reproduce_synthetic_and_the_same_bytes_twice() {
     let rows = synthetic::rows().expect("reproduce synthetic");
@@ -53,8 +63,11 @@ fn simulate_fig12_is_reproduce_synthetic_and_the_same_bytes_twice() {
         .iter()
         .find(|r| r.prediction)
         .expect("the prediction row");
-    let run =
-        scene::run(&pursuit_client::scenarios::load("fig12", &[]).expect("fig12")).expect("runs");
+    // fig12 runs the default method; `reproduce synthetic` pins the paper's, so
+    // `simulate` with the paper's keys set is the same loop, sample for sample.
+    let paper = PAPER.map(|s| Override::parse(s).expect("override parses"));
+    let run = scene::run(&pursuit_client::scenarios::load("fig12", &paper).expect("fig12"))
+        .expect("runs");
     assert_eq!(run.result.t_grasp_s, with.result.t_grasp_s);
     assert_eq!(run.result.path_number(), with.result.path_number());
     assert_eq!(run.result.samples, with.result.samples);
@@ -62,14 +75,12 @@ fn simulate_fig12_is_reproduce_synthetic_and_the_same_bytes_twice() {
     let d = temp_dir("twice");
     let (a, b) = (d.join("a"), d.join("b"));
     for dir in [&a, &b] {
-        let out = ok(&pursuit(&[
-            "simulate",
-            "--scenario",
-            "fig12",
-            "--json",
-            "--out",
-            dir.to_str().expect("utf-8"),
-        ]));
+        let mut args = vec!["simulate", "--scenario", "fig12", "--json"];
+        for set in PAPER {
+            args.extend(["--set", set]);
+        }
+        args.extend(["--out", dir.to_str().expect("utf-8")]);
+        let out = ok(&pursuit(&args));
         let v: Value = serde_json::from_str(&out).expect("one JSON object");
         assert_eq!(v["scenario"], "fig12");
         assert_eq!(v["grasped"], true);

@@ -8,7 +8,8 @@
 //! the grasp first and uses the via point only when no straight path is found
 //! (`pipeline/moving.rs`): 5 configurations, grasped at 9.05 s.
 //!
-//! Offline, as `pursuit simulate` runs it, on three sensor-noise seeds.
+//! Offline, as `pursuit simulate` runs it (fig12 as it is built in: the default
+//! method), on three sensor-noise seeds.
 
 use pursuit_core::avoid::Method;
 use pursuit_core::scenario::{Override, Scenario, builtin};
@@ -16,13 +17,7 @@ use pursuit_core::sim;
 
 /// Grasp time, contact ticks and least clearance of fig12 with the default method.
 fn run(noise_seed: u64) -> (Option<f64>, usize, f64) {
-    let sets = [
-        "controller.avoidance=constrained".to_string(),
-        "planner.replan=true".to_string(),
-        "planner.arc_approach=true".to_string(),
-        "planner.motion=true".to_string(),
-        format!("sensor.seed={noise_seed}"),
-    ];
+    let sets = [format!("sensor.seed={noise_seed}")];
     let overrides: Vec<Override> = sets
         .iter()
         .map(|s| Override::parse(s).expect("override parses"))
@@ -32,7 +27,7 @@ fn run(noise_seed: u64) -> (Option<f64>, usize, f64) {
     let mut cfg = scenario.sim_config(0.001).expect("sim config");
     assert!(
         matches!(cfg.pipeline.tracker.method, Method::Constrained(_)),
-        "the test must run the constrained method"
+        "fig12 runs the default method (constrained)"
     );
     assert!(cfg.pipeline.motion.enabled && cfg.pipeline.replan.enabled);
     cfg.record_every = 100;

@@ -113,6 +113,9 @@ fn quick_bench_reports_every_key() {
     for p in ["p50_us", "p99_us"] {
         keys.push(format!("planner.poly_bodies_17_hist_40.{p}"));
     }
+    for p in ["p50_us", "p99_us", "p999_us", "max_us"] {
+        keys.push(format!("motion.update.{p}"));
+    }
     for hz in [1000, 2000, 5000, 10000] {
         keys.push(format!("rate.hz_{hz}.ticks"));
         count(&v, &format!("rate.hz_{hz}.missed"));
@@ -196,6 +199,18 @@ fn quick_bench_reports_every_key() {
         }
     }
     samples(&v, "meta.planner.updates");
+    in_order(
+        &v,
+        "motion.update",
+        &["p50_us", "p99_us", "p999_us", "max_us"],
+    );
+    samples(&v, "motion.scenes");
+    let updates = count(&v, "motion.updates");
+    let found = count(&v, "motion.found");
+    assert!(
+        updates >= 1.0 && found <= updates,
+        "motion: a path in {found} of {updates} updates"
+    );
 
     for f in ["wake_latency.svg", "ipc_round_trip.svg", "bench.json"] {
         let p = dir.join(f);

@@ -8,7 +8,8 @@
 //! | `qp` | our QP solver on the constrained tick's problems at 4 and 32 obstacles | Clarabel on the same problems | [`qp`] |
 //! | `wake` | the daemon's loop timing at 1 kHz | the bare deadline-sleep loop, same RT settings | [`wake`] |
 //! | `ipc` | iceoryx2 `JointCommand` -> `JointState` round trip | the same bytes over UDS and UDP; iceoryx2 bare ping-pong (floor) | [`ipc`], [`link`], [`peer`] |
-//! | `planner` | `ScenePlanner` observe + plan, 5/17/65 bodies, 40/200 points | (absolute) | [`planner`] |
+//! | `planner` | `ScenePlanner` observe + plan, 5/17/33 bodies, 40/200 points | (absolute) | [`planner`] |
+//! | `motion` | `ScenePlanner::plan_at` with a motion plan made anew, on `pursuit suite --seed 1` scenes | (absolute) | [`motion`] |
 //! | `rate` | the real `pursuitd` + `sim-plant` at 1, 2, 5, 10 kHz: missed deadlines | (absolute; `max_hz` within 0.1 %) | [`rate`] |
 //! | `memory` | the daemon's resident set during the 1 kHz `rate` run | (absolute) | [`memory`] |
 //! | `suite` | `pursuit suite` over 20 (quick) or 100 scenes: scenes per second | (absolute; 100 scenes in < 60 s) | [`suite`] |
@@ -29,6 +30,7 @@
 //!   "planner": { "bodies_5_hist_40": {"p50_us", "p99_us"}, "bodies_5_hist_200", "bodies_17_hist_40",
 //!                "bodies_17_hist_200", "bodies_33_hist_40", "bodies_33_hist_200" (default predictor),
 //!                "poly_bodies_17_hist_40" },
+//!   "motion":  { "update": {"p50_us", "p99_us", "p999_us", "max_us"}, "scenes", "updates", "found" },
 //!   "rate":    { "hz_1000": {"ticks", "missed", "missed_pct"}, "hz_2000", "hz_5000", "hz_10000",
 //!                "max_hz" },
 //!   "memory":  { "daemon_rss_mib": max of the samples, "daemon_rss_last_mib", "samples": count },
@@ -56,6 +58,7 @@ pub mod figure;
 pub mod ipc;
 pub mod link;
 pub mod memory;
+pub mod motion;
 pub mod naive;
 pub mod observers;
 pub mod peer;
@@ -105,6 +108,8 @@ pub struct Plan {
     pub ipc_each: Duration,
     /// Planner updates timed per case.
     pub planner_updates: usize,
+    /// Motion: suite scenes planned, and updates timed on each.
+    pub motion_scenes: (usize, usize),
     /// Rate: time of each rate's daemon run.
     pub rate_each: Duration,
     /// Suite: scenes run.
@@ -122,6 +127,7 @@ impl Plan {
             wake_each: Duration::from_secs(2),
             ipc_each: Duration::from_secs(2),
             planner_updates: 40,
+            motion_scenes: (5, 2),
             rate_each: Duration::from_secs(2),
             suite_scenes: 20,
             observers_each: Duration::from_secs(3),
@@ -136,6 +142,7 @@ impl Plan {
             wake_each: Duration::from_secs(10),
             ipc_each: Duration::from_secs(10),
             planner_updates: 400,
+            motion_scenes: (20, 4),
             rate_each: Duration::from_secs(5),
             suite_scenes: 100,
             observers_each: Duration::from_secs(10),
@@ -158,6 +165,8 @@ pub struct BenchReport {
     pub ipc: Vec<ipc::IpcRun>,
     /// Planner update times.
     pub planner: Vec<planner::PlannerCase>,
+    /// Planner update times with a motion plan.
+    pub motion: motion::MotionResult,
     /// The daemon at each rate, and its resident set.
     pub rate: rate::RateResult,
     /// The suite's speed.
@@ -173,6 +182,8 @@ pub fn run(plan: Plan, exe: &Path, out: Option<&Path>) -> Result<BenchReport> {
     let tick = tick::run(plan.ticks);
     let qp = qp::run(plan.ticks / 10);
     let planner = planner::run(plan.planner_updates);
+    let (scenes, each) = plan.motion_scenes;
+    let motion = motion::run(scenes, each).context("motion section")?;
     let wake = wake::run(plan.wake_each).context("wake section")?;
     let ipc = ipc::run(plan.ipc_each, exe).context("ipc section")?;
     let rate = rate::run(plan.rate_each, out).context("rate section")?;
@@ -185,6 +196,7 @@ pub fn run(plan: Plan, exe: &Path, out: Option<&Path>) -> Result<BenchReport> {
         wake,
         ipc,
         planner,
+        motion,
         rate,
         suite,
         observers,
@@ -355,6 +367,12 @@ impl BenchReport {
             },
             "ipc": ipc,
             "planner": planner,
+            "motion": {
+                "update": self.motion.update.json_us4(),
+                "scenes": self.motion.scenes,
+                "updates": self.motion.updates,
+                "found": self.motion.found,
+            },
             "rate": rate,
             "suite": {
                 "scenes": self.suite.scenes,
@@ -492,6 +510,20 @@ impl BenchReport {
                 us(c.update.p99)
             );
         }
+        let m = &self.motion;
+        let _ = writeln!(
+            s,
+            "\nplanner update with a motion plan made anew (ms), {} suite scenes (seed {}), {} updates\n  p50 {:.2}  p99 {:.2}  p99.9 {:.2}  max {:.2}  a path found in {} of {}",
+            m.scenes,
+            motion::SEED,
+            m.updates,
+            m.update.p50 / 1e6,
+            m.update.p99 / 1e6,
+            m.update.p999 / 1e6,
+            m.update.max / 1e6,
+            m.found,
+            m.updates
+        );
         let _ = writeln!(
             s,
             "\ndaemon rate (pursuitd + sim-plant, {:.0} s each)   ticks   missed  missed %",

@@ -26,7 +26,11 @@
 //!   ([`Guidance::offer_plan`]). The path in force is kept while the plans find it
 //!   feasible and the arm is not stalled; after `infeasible_plans` plans in a row
 //!   without it, or `stall_s` blocked, the best other feasible path is taken, no
-//!   sooner than `min_dwell_s` after the last change. Changes are counted.
+//!   sooner than `min_dwell_s` after the last change. Changes are counted. A kept
+//!   path takes each plan's grasp point and motion path: the motion planner
+//!   re-plans when the goal moves, the path stops being clear or the arm is
+//!   blocked, and the guidance follows what it planned last (a new path from its
+//!   configuration nearest the arm).
 
 use super::follow::{FollowStep, follow_step};
 use super::retreat::Retreat;
@@ -213,9 +217,12 @@ impl Guidance {
         let stalled = self.blocked_for_s >= r.stall_s;
         let infeasible = self.infeasible_streak >= r.infeasible_plans;
         if !(stalled || infeasible) || t - self.last_change_t < r.min_dwell_s {
-            // Keep the path; follow the newest prediction of the grasp point.
+            // Keep the path; follow the newest prediction of the grasp point and the
+            // planner's newest motion path (the one it keeps while it stays clear,
+            // one made anew, or none when it found none).
             if let Some(p) = &mut self.plan {
                 p.grasp_point = plan.grasp_point;
+                p.motion = plan.motion;
             }
             return;
         }

@@ -17,7 +17,7 @@ use iceoryx2::prelude::ipc;
 use pursuit_interface::daemon_to_client::{STATUS_PLANT_CONNECTED, STATUS_SCENE_CONNECTED};
 use pursuit_interface::scene_to_client::{
     EVAL_ARM_KNOWN, EVAL_CLEARANCE_VALID, EVAL_GRASPED, TRUE_OBSTACLE_VALID, TRUTH_OBJECT_PRESENT,
-    TrueObstacle,
+    TRUTH_SCENARIO_FINISHED, TrueObstacle,
 };
 use pursuit_interface::*;
 use pursuit_rt::clock::monotonic_ns;
@@ -190,7 +190,7 @@ pub fn fake_daemon(
 
 /// A fake scene and plant: `JointState` (6 joints) and `GroundTruth` at 100 Hz; the
 /// error shrinks linearly and the object is grasped at `t_grasp_s` scene time
-/// (`None`: never).
+/// (`None`: never), when the scenario counts as finished, as `sim-plant` flags it.
 pub fn fake_scene(names: &ServiceNames, t_grasp_s: Option<f64>) -> Fake<u64> {
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
@@ -217,9 +217,10 @@ pub fn fake_scene(names: &ServiceNames, t_grasp_s: Option<f64>) -> Fake<u64> {
                 js.velocity_max_rad_s[i] = 2.0;
             }
             joint_pub.send(&js).expect("send joint state");
+            let grasped = t_grasp_s.is_some_and(|tg| t >= tg);
             let mut g = GroundTruth {
                 header: Header::new(std::process::id(), seq, now),
-                flags: TRUTH_OBJECT_PRESENT,
+                flags: TRUTH_OBJECT_PRESENT | if grasped { TRUTH_SCENARIO_FINISHED } else { 0 },
                 obstacle_count: 2,
                 object_pose: [300.0 + 10.0 * t, 200.0 - 5.0 * t, -0.9],
                 object_velocity: [10.0, -5.0, 0.0],
@@ -236,7 +237,6 @@ pub fn fake_scene(names: &ServiceNames, t_grasp_s: Option<f64>) -> Fake<u64> {
                     flags: TRUE_OBSTACLE_VALID,
                 };
             }
-            let grasped = t_grasp_s.is_some_and(|tg| t >= tg);
             g.evaluation = Evaluation {
                 joint_state_sequence: seq,
                 joint_state_stamp_ns: now,

@@ -261,7 +261,9 @@ fn follow(
                 break End::Grasped;
             }
         }
-        if truth.is_some_and(|t| t.flags & TRUTH_SCENARIO_FINISHED != 0) {
+        // The scene flags itself finished at the grasp too: that is a grasp, and
+        // the wait for the daemon's own `grasped` above goes on.
+        if !grasped && truth.is_some_and(|t| t.flags & TRUTH_SCENARIO_FINISHED != 0) {
             break End::ScenarioFinished;
         }
         if interrupted.load(Ordering::SeqCst) {

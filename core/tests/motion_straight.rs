@@ -17,13 +17,9 @@ use pursuit_core::sim;
 
 /// Grasp time, contact ticks and least clearance of fig12 with the default method.
 fn run(noise_seed: u64) -> (Option<f64>, usize, f64) {
-    let sets = [format!("sensor.seed={noise_seed}")];
-    let overrides: Vec<Override> = sets
-        .iter()
-        .map(|s| Override::parse(s).expect("override parses"))
-        .collect();
+    let seed = Override::parse(&format!("sensor.seed={noise_seed}")).expect("override parses");
     let text = builtin::text("fig12").expect("fig12 is built in");
-    let scenario = Scenario::from_toml_with(text, &overrides).expect("fig12 loads");
+    let scenario = Scenario::from_toml_with(text, &[seed]).expect("fig12 loads");
     let mut cfg = scenario.sim_config(0.001).expect("sim config");
     assert!(
         matches!(cfg.pipeline.tracker.method, Method::Constrained(_)),

@@ -15,10 +15,9 @@ use pursuit_core::pipeline::{Observation, ScenePlanner};
 use pursuit_core::scenegen::{Distribution, generate};
 use pursuit_rt::clock::monotonic_ns;
 
+use super::planner::OBSERVATION_HZ;
 use super::stats::{self, Summary};
 
-/// Observation rate, Hz.
-pub const OBSERVATION_HZ: f64 = 50.0;
 /// The suite seed whose scenes are planned.
 pub const SEED: u64 = 1;
 

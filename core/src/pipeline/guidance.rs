@@ -34,7 +34,7 @@
 
 use super::follow::{FollowStep, follow_step};
 use super::retreat::Retreat;
-use super::{Observation, PathChoice, Phase, PipelineParams, PlanOutcome};
+use super::{Observation, PathChoice, Phase, PipelineParams, PlanOutcome, far_side};
 use crate::arm::{ArmModel, JointLimits};
 use crate::estimate::TrackEstimator;
 use crate::tracker::{Goal, TickOutput, Tracker};
@@ -253,14 +253,8 @@ impl Guidance {
         {
             // The far side from the line between the end-effector and the grasp
             // point: fixed now, so the via point does not flip as the arm moves.
-            let ee = self.last_ee;
-            let line = plan.grasp_point - ee;
-            let off = b.xy() - ee;
-            let normal = Point::new(-line.y, line.x);
-            let n = normal.norm();
-            if n > 1e-9 {
-                let side = if normal.dot(&off) >= 0.0 { 1.0 } else { -1.0 };
-                self.via_side = normal / n * side;
+            if let Some(side) = far_side(self.last_ee, plan.grasp_point, b.xy()) {
+                self.via_side = side;
             }
         }
         if self.plan.is_some() && self.phase == Phase::Tracking {

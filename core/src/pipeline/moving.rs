@@ -6,7 +6,7 @@
 //! stays put; planned anew when the choice changes, the goal moves, the remaining
 //! path is no longer clear, or the arm is blocked.
 
-use super::{PathChoice, PipelineParams, PlanOutcome};
+use super::{PathChoice, PipelineParams, PlanOutcome, far_side};
 use crate::arm::{ArmModel, JointLimits};
 use crate::motion::{MotionError, MotionPath, MotionPlanner, Shapes};
 use crate::types::*;
@@ -119,10 +119,9 @@ impl Moving {
         // (fig12: a 15-configuration detour via C, grasped at 10.25 s; straight, 5
         // configurations and 9.05 s). The via point is the fallback when no straight
         // path is found.
-        let via = self.via_goal(&arm, q, plan, now, at_grasp);
         let mut found = self.shortest(&arm, &limits, q, &[grasp], &shapes, &now[..n]);
         if found.is_err()
-            && let Some(v) = via
+            && let Some(v) = self.via_goal(&arm, q, plan, &now[..n], &at_grasp[..n])
         {
             found = self.shortest(&arm, &limits, q, &[v, grasp], &shapes, &now[..n]);
         }
@@ -159,19 +158,8 @@ impl Moving {
             return None;
         }
         let b = (now[obstacle] + at_grasp[obstacle]) / 2.0;
-        let ee = arm.pose(q).xy();
-        let line = plan.grasp_point - ee;
-        let normal = Point::new(-line.y, line.x);
-        if normal.norm() <= 1e-9 {
-            return None;
-        }
-        let side = if normal.dot(&(b - ee)) >= 0.0 {
-            1.0
-        } else {
-            -1.0
-        };
-        let w =
-            b + normal / normal.norm() * side * (self.radii[obstacle] + self.params.via_offset_mm);
+        let side = far_side(arm.pose(q).xy(), plan.grasp_point, b)?;
+        let w = b + side * (self.radii[obstacle] + self.params.via_offset_mm);
         Some(Pose::new(w.x, w.y, self.psi))
     }
 

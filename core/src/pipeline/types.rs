@@ -214,6 +214,24 @@ impl PathChoice {
     }
 }
 
+/// The unit normal of the line from `from` to `to` on the side of `centre` (a via
+/// obstacle's): the direction a via point sits in beside the obstacle, on its far
+/// side from the direct line. `None` when `from` and `to` coincide.
+pub(super) fn far_side(from: Point, to: Point, centre: Point) -> Option<Point> {
+    let line = to - from;
+    let normal = Point::new(-line.y, line.x);
+    let n = normal.norm();
+    if n <= 1e-9 {
+        return None;
+    }
+    let side = if normal.dot(&(centre - from)) >= 0.0 {
+        1.0
+    } else {
+        -1.0
+    };
+    Some(normal / n * side)
+}
+
 /// Feasible paths a plan ranks (the chosen one first).
 pub const MAX_RANKED: usize = 6;
 

@@ -34,7 +34,8 @@
 
 use super::follow::{FollowStep, follow_step};
 use super::retreat::Retreat;
-use super::{Observation, PathChoice, Phase, PipelineParams, PlanOutcome, far_side};
+use super::types::far_side;
+use super::{Observation, PathChoice, Phase, PipelineParams, PlanOutcome};
 use crate::arm::{ArmModel, JointLimits};
 use crate::estimate::TrackEstimator;
 use crate::tracker::{Goal, TickOutput, Tracker};

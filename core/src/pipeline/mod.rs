@@ -21,7 +21,6 @@ mod types;
 pub use guidance::{Guidance, GuidanceOutput};
 pub use planning::ScenePlanner;
 pub use retreat::RetreatParams;
-use types::far_side;
 pub use types::{
     ApproachParams, GraspTolerance, MAX_RANKED, Observation, PathChoice, Phase, PipelineParams,
     PlanOutcome, ReplanParams,

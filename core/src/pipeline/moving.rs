@@ -6,7 +6,8 @@
 //! stays put; planned anew when the choice changes, the goal moves, the remaining
 //! path is no longer clear, or the arm is blocked.
 
-use super::{PathChoice, PipelineParams, PlanOutcome, far_side};
+use super::types::far_side;
+use super::{PathChoice, PipelineParams, PlanOutcome};
 use crate::arm::{ArmModel, JointLimits};
 use crate::motion::{MotionError, MotionPath, MotionPlanner, Shapes};
 use crate::types::*;

@@ -545,16 +545,7 @@ fn members(root: &Path) -> Vec<PathBuf> {
 
 /// Circles left to their owner, each with why. The test fails when a circle not
 /// listed appears, and when a listed one is gone (so the list stays true).
-const KNOWN: &[(&[&str], &str)] = &[
-    (
-        &["core/src/planner/limit.rs", "core/src/planner/mod.rs"],
-        "core (the lead's planner rework): `NonConvexPolicy` is defined in planner/mod.rs and used by limit.rs",
-    ),
-    (
-        &["core/src/predict/mod.rs", "core/src/predict/multi/mod.rs"],
-        "core (predictor registry): `predictors!` in predict/mod.rs generates `PredictMode` from the list of method types, and `multi` names its mode in its errors; breaking it needs the mode enum and the engine generated apart, i.e. two registrations per predictor",
-    ),
-];
+const KNOWN: &[(&[&str], &str)] = &[];
 
 #[test]
 fn no_file_imports_in_a_circle() {

@@ -1,7 +1,7 @@
 //! The polygon that limits one candidate path: its convexity (eq. 21) and the
 //! feasibility criterion (eq. 22).
 
-use super::{NonConvexPolicy, POLYGON_CAPACITY, PlannerParams};
+use super::params::{NonConvexPolicy, POLYGON_CAPACITY, PlannerParams};
 use crate::geometry;
 use crate::types::*;
 

@@ -25,18 +25,23 @@
 //! ([`PredictError::NonFiniteResult`]). [`Predictor`] preallocates its buffers;
 //! `predict` does not allocate.
 //!
-//! **Adding a predictor**: a module with a type implementing [`Method`] (its own
-//! parameters in a field of [`PredictParams`] if it has any), and one line in
-//! [`predictors!`]. Names, parsing, the mode list, the minimum point counts and
+//! **Adding a predictor**: a module with a type implementing [`Method`]
+//! (`method.rs`: its own parameters as `Method::Params`, its own errors as
+//! [`MethodError`]; it never names the registry), its parameters in a field of
+//! [`PredictParams`] if it has any, and one line in [`predictors!`] naming the
+//! type and that field. Names, parsing, the mode list, the minimum point counts and
 //! the dispatch follow from that line.
 
 pub mod family;
 pub mod fit;
+mod method;
 pub mod multi;
 pub mod paper;
 pub mod poly;
 mod ssi;
 
+pub use method::{Forecast, Method, MethodError, Window};
+pub use paper::FilterParams;
 pub use ssi::{Ssi, ssi};
 
 use crate::filter::{FilterError, SplineFilter};
@@ -44,34 +49,11 @@ use crate::types::Point;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-/// One predictor, statically dispatched through [`Predictor`].
-pub trait Method: Sized {
-    /// Fewest observations it accepts.
-    const MIN_POINTS: usize;
-
-    /// Builds it for up to `max_points` observations per call, with its own part
-    /// of `params`; refuses parameters it cannot work with.
-    fn new(params: &PredictParams, max_points: usize) -> Result<Self, PredictError>;
-
-    /// Predicts `out.len()` points, one per sample after the last observation,
-    /// from the observations `(xs, ys)` (mm, oldest first, at least
-    /// [`Method::MIN_POINTS`], finite), and, unless `radius` is empty (else it is
-    /// `out.len()` long), each point's 1-sigma radius in mm (NaN when the method
-    /// has no error model). Non-finite results are left for the caller to detect.
-    fn predict(
-        &mut self,
-        xs: &[f64],
-        ys: &[f64],
-        out: &mut [Point],
-        radius: &mut [f64],
-    ) -> Result<(), PredictError>;
-}
-
-/// The registry: `Variant = "name" | "alias" ... => Type`. Generates
+/// The registry: `Variant = "name" | "alias" ... => Type { params: field }` (`field`: the method's parameters in [`PredictParams`]). Generates
 /// [`PredictMode`] (names, parsing, serde, [`PredictMode::ALL`],
 /// [`PredictMode::min_points`]) and the dispatch enum behind [`Predictor`].
 macro_rules! predictors {
-    ($( $(#[$doc:meta])* $variant:ident = $name:literal $(| $alias:literal)* => $ty:ty, )+) => {
+    ($( $(#[$doc:meta])* $variant:ident = $name:literal $(| $alias:literal)* => $ty:ty { params: $field:ident }, )+) => {
         /// Which predictor to run.
         #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
         pub enum PredictMode {
@@ -107,18 +89,14 @@ macro_rules! predictors {
         impl Engine {
             fn new(params: &PredictParams, max_points: usize) -> Result<Self, PredictError> {
                 Ok(match params.mode {
-                    $(PredictMode::$variant => Engine::$variant(<$ty>::new(params, max_points)?),)+
+                    $(PredictMode::$variant => Engine::$variant(
+                        <$ty>::new(&params.$field, max_points).map_err(|e| e.in_mode(params.mode))?,
+                    ),)+
                 })
             }
 
-            fn predict(
-                &mut self,
-                xs: &[f64],
-                ys: &[f64],
-                out: &mut [Point],
-                radius: &mut [f64],
-            ) -> Result<(), PredictError> {
-                match self { $(Engine::$variant(m) => m.predict(xs, ys, out, radius),)+ }
+            fn predict(&mut self, window: Window<'_>, out: Forecast<'_>) -> Result<(), MethodError> {
+                match self { $(Engine::$variant(m) => m.predict(window, out),)+ }
             }
         }
     };
@@ -126,14 +104,14 @@ macro_rules! predictors {
 
 predictors! {
     /// The paper's method, read literally (eq. 14 with arccos).
-    Paper = "paper" => paper::Literal,
+    Paper = "paper" => paper::Literal { params: filter },
     /// The paper's method with the signed turning angle.
-    Signed = "signed" => paper::Signed,
+    Signed = "signed" => paper::Signed { params: filter },
     /// A windowed least-squares polynomial (linear, or quadratic when significant);
     /// the default before `multi`, then called `best`.
-    Poly = "poly" | "best" => poly::Poly,
+    Poly = "poly" | "best" => poly::Poly { params: poly },
     /// Five motion models chosen by likelihood-ratio tests, with a calibrated radius.
-    Multi = "multi" => multi::Multi,
+    Multi = "multi" => multi::Multi { params: multi },
 }
 
 impl Default for PredictMode {
@@ -170,25 +148,6 @@ impl std::str::FromStr for PredictMode {
                     || m.aliases().iter().any(|a| a.eq_ignore_ascii_case(s))
             })
             .ok_or_else(|| UnknownMode(s.to_string()))
-    }
-}
-
-/// The spline filter of the `paper` and `signed` modes (eq. 13).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct FilterParams {
-    /// Sample interval `Delta x_s`, mm (paper: 1).
-    pub dx_mm: f64,
-    /// Cut-off length `lambda_c`, mm (paper: 40). Must exceed `dx_mm`.
-    pub cutoff_mm: f64,
-}
-
-impl Default for FilterParams {
-    fn default() -> Self {
-        Self {
-            dx_mm: 1.0,
-            cutoff_mm: 40.0,
-        }
     }
 }
 
@@ -357,14 +316,42 @@ impl Predictor {
             self.x[k] = p.x;
             self.y[k] = p.y;
         }
+        let window = Window {
+            xs: &self.x[..n],
+            ys: &self.y[..n],
+        };
+        let forecast = Forecast {
+            points: &mut *out,
+            radius,
+        };
         self.engine
-            .predict(&self.x[..n], &self.y[..n], out, radius)?;
+            .predict(window, forecast)
+            .map_err(|e| e.in_mode(mode))?;
         match out
             .iter()
             .position(|p| !(p.x.is_finite() && p.y.is_finite()))
         {
             Some(index) => Err(PredictError::NonFiniteResult { index }),
             None => Ok(()),
+        }
+    }
+}
+
+impl MethodError {
+    /// The registry's error for this method error of `mode`.
+    fn in_mode(self, mode: PredictMode) -> PredictError {
+        match self {
+            MethodError::TooFewPoints { need, got } => {
+                PredictError::TooFewPoints { mode, need, got }
+            }
+            MethodError::BadWindow { window } => PredictError::BadWindow { mode, window },
+            MethodError::BadParameter { name, value, why } => PredictError::BadParameter {
+                mode,
+                name,
+                value,
+                why,
+            },
+            MethodError::Filter(e) => PredictError::Filter(e),
         }
     }
 }

@@ -40,9 +40,29 @@
 //! and its ratio as 1.
 
 use super::fit::fit;
-use super::{FilterParams, Method, PredictError, PredictParams};
+use super::method::{Forecast, Method, MethodError, Window};
 use crate::filter::{FilterError, SplineFilter};
 use crate::types::Point;
+use serde::{Deserialize, Serialize};
+
+/// The spline filter of the `paper` and `signed` modes (eq. 13).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FilterParams {
+    /// Sample interval `Delta x_s`, mm (paper: 1).
+    pub dx_mm: f64,
+    /// Cut-off length `lambda_c`, mm (paper: 40). Must exceed `dx_mm`.
+    pub cutoff_mm: f64,
+}
+
+impl Default for FilterParams {
+    fn default() -> Self {
+        Self {
+            dx_mm: 1.0,
+            cutoff_mm: 40.0,
+        }
+    }
+}
 
 /// Fewest observations: two steps give one angle.
 pub const MIN_POINTS: usize = 3;
@@ -131,8 +151,9 @@ pub struct Paper<const SIGNED: bool> {
 impl<const SIGNED: bool> Method for Paper<SIGNED> {
     const MIN_POINTS: usize = MIN_POINTS;
 
-    fn new(params: &PredictParams, max_points: usize) -> Result<Self, PredictError> {
-        let f = &params.filter;
+    type Params = FilterParams;
+
+    fn new(f: &FilterParams, max_points: usize) -> Result<Self, MethodError> {
         let buf = || vec![0.0; max_points];
         Ok(Self {
             filter: SplineFilter::new(f.dx_mm, f.cutoff_mm, max_points)?,
@@ -143,16 +164,10 @@ impl<const SIGNED: bool> Method for Paper<SIGNED> {
         })
     }
 
-    fn predict(
-        &mut self,
-        xs: &[f64],
-        ys: &[f64],
-        out: &mut [Point],
-        radius: &mut [f64],
-    ) -> Result<(), PredictError> {
-        let n = xs.len();
-        self.filter.apply(xs, &mut self.wx[..n])?;
-        self.filter.apply(ys, &mut self.wy[..n])?;
+    fn predict(&mut self, window: Window<'_>, out: Forecast<'_>) -> Result<(), MethodError> {
+        let n = window.len();
+        self.filter.apply(window.xs, &mut self.wx[..n])?;
+        self.filter.apply(window.ys, &mut self.wy[..n])?;
         let turning = if SIGNED {
             Turning::Signed
         } else {
@@ -164,9 +179,9 @@ impl<const SIGNED: bool> Method for Paper<SIGNED> {
             turning,
             &mut self.theta,
             &mut self.ratio,
-            out,
+            out.points,
         );
-        radius.iter_mut().for_each(|r| *r = f64::NAN);
+        out.radius.iter_mut().for_each(|r| *r = f64::NAN);
         Ok(())
     }
 }
@@ -177,14 +192,13 @@ pub fn filtered(
     params: &FilterParams,
     observed: &[Point],
     out: &mut [Point],
-) -> Result<(), PredictError> {
+) -> Result<(), FilterError> {
     let n = observed.len();
     if out.len() != n {
         return Err(FilterError::LengthMismatch {
             input: n,
             output: out.len(),
-        }
-        .into());
+        });
     }
     let mut filter = SplineFilter::new(params.dx_mm, params.cutoff_mm, n)?;
     let (xs, ys): (Vec<f64>, Vec<f64>) = observed.iter().map(|p| (p.x, p.y)).unzip();

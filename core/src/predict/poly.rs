@@ -38,7 +38,7 @@
 //! repeated points give a constant prediction.
 
 use super::fit::{Fit, fit};
-use super::{Method, PredictError, PredictMode, PredictParams};
+use super::method::{Forecast, Method, MethodError, Window};
 use crate::types::Point;
 use serde::{Deserialize, Serialize};
 
@@ -76,17 +76,15 @@ pub struct Poly {
 impl Method for Poly {
     const MIN_POINTS: usize = MIN_POINTS;
 
-    fn new(params: &PredictParams, _max_points: usize) -> Result<Self, PredictError> {
-        let p = params.poly;
+    type Params = PolyParams;
+
+    fn new(params: &PolyParams, _max_points: usize) -> Result<Self, MethodError> {
+        let p = *params;
         if p.window < 2 {
-            return Err(PredictError::BadWindow {
-                mode: PredictMode::Poly,
-                window: p.window,
-            });
+            return Err(MethodError::BadWindow { window: p.window });
         }
         if p.quadratic_threshold.is_nan() || p.quadratic_threshold < 0.0 {
-            return Err(PredictError::BadParameter {
-                mode: PredictMode::Poly,
+            return Err(MethodError::BadParameter {
                 name: "quadratic_threshold",
                 value: p.quadratic_threshold,
                 why: "must be >= 0 (infinity: always linear)",
@@ -95,15 +93,12 @@ impl Method for Poly {
         Ok(Self { params: p })
     }
 
-    fn predict(
-        &mut self,
-        xs: &[f64],
-        ys: &[f64],
-        out: &mut [Point],
-        radius: &mut [f64],
-    ) -> Result<(), PredictError> {
-        let from = xs.len().saturating_sub(self.params.window);
-        let (xs, ys) = (&xs[from..], &ys[from..]);
+    fn predict(&mut self, window: Window<'_>, out: Forecast<'_>) -> Result<(), MethodError> {
+        let Window { xs, ys } = window.last(self.params.window);
+        let Forecast {
+            points: out,
+            radius,
+        } = out;
         let Some((fx, fy)) = fit_window(xs, ys, self.params.quadratic_threshold) else {
             return Ok(());
         };

@@ -41,7 +41,7 @@ pub mod models;
 pub mod stats;
 pub mod turn;
 
-use super::{Method, PredictError, PredictMode, PredictParams};
+use super::method::{Forecast, Method, MethodError, Window};
 use crate::types::Point;
 use lsq::{C, Solution};
 use models::{Frame, Model, ModelFit};
@@ -108,19 +108,13 @@ pub struct Multi {
 impl Method for Multi {
     const MIN_POINTS: usize = 2;
 
-    fn new(params: &PredictParams, max_points: usize) -> Result<Self, PredictError> {
-        let p = params.multi;
-        let bad = |name, value, why| PredictError::BadParameter {
-            mode: PredictMode::Multi,
-            name,
-            value,
-            why,
-        };
+    type Params = MultiParams;
+
+    fn new(params: &MultiParams, max_points: usize) -> Result<Self, MethodError> {
+        let p = *params;
+        let bad = |name, value, why| MethodError::BadParameter { name, value, why };
         if p.window < 2 {
-            return Err(PredictError::BadWindow {
-                mode: PredictMode::Multi,
-                window: p.window,
-            });
+            return Err(MethodError::BadWindow { window: p.window });
         }
         if !(0.0..=1.0).contains(&p.significance) {
             return Err(bad("significance", p.significance, "must be in [0, 1]"));
@@ -141,15 +135,9 @@ impl Method for Multi {
         })
     }
 
-    fn predict(
-        &mut self,
-        xs: &[f64],
-        ys: &[f64],
-        out: &mut [Point],
-        radius: &mut [f64],
-    ) -> Result<(), PredictError> {
-        let from = xs.len().saturating_sub(self.params.window);
-        let a = analyse(&xs[from..], &ys[from..], &self.params, &mut self.z);
+    fn predict(&mut self, window: Window<'_>, out: Forecast<'_>) -> Result<(), MethodError> {
+        let w = window.last(self.params.window);
+        let a = analyse(w.xs, w.ys, &self.params, &mut self.z);
         if a.chosen_fit().is_none() {
             // Only with a restricted model set: none of them fits this few points.
             let need = Model::ALL
@@ -158,16 +146,12 @@ impl Method for Multi {
                 .map(Model::min_points)
                 .min()
                 .unwrap_or(Self::MIN_POINTS);
-            return Err(PredictError::TooFewPoints {
-                mode: PredictMode::Multi,
-                need,
-                got: xs.len() - from,
-            });
+            return Err(MethodError::TooFewPoints { need, got: w.len() });
         }
-        for (j, o) in out.iter_mut().enumerate() {
+        for (j, o) in out.points.iter_mut().enumerate() {
             *o = a.point(j + 1).unwrap_or(Point::new(f64::NAN, f64::NAN));
         }
-        for (j, r) in radius.iter_mut().enumerate() {
+        for (j, r) in out.radius.iter_mut().enumerate() {
             *r = a.radius_mm(j + 1).unwrap_or(f64::NAN);
         }
         Ok(())

@@ -86,6 +86,22 @@ pub enum MotionError {
     },
 }
 
+/// What one motion plan is asked: the arm, its limits, where it starts, the
+/// end-effector goals to pass in order, and the obstacles to keep clear of.
+#[derive(Debug, Clone, Copy)]
+pub struct Request<'a> {
+    /// The arm's kinematics.
+    pub arm: &'a ArmModel,
+    /// Its joint limits.
+    pub limits: &'a JointLimits,
+    /// The configuration the path starts at, rad.
+    pub start: &'a Joints,
+    /// The end-effector poses to pass through, in order (the last is the goal).
+    pub goals: &'a [Pose],
+    /// The obstacles, swept over the plan's time.
+    pub shapes: &'a Shapes,
+}
+
 /// The planner's state (trees allocated once).
 #[derive(Debug, Clone)]
 pub struct MotionPlanner {
@@ -109,35 +125,30 @@ impl MotionPlanner {
         &self.params
     }
 
-    /// A path for `arm` within `limits` from `start` through the end-effector
-    /// `goals` in order, clear of `shapes`; `seed` makes it repeatable.
-    pub fn plan(
-        &mut self,
-        arm: &ArmModel,
-        limits: &JointLimits,
-        start: &Joints,
-        goals: &[Pose],
-        shapes: &Shapes,
-        seed: u64,
-    ) -> Result<MotionPath, MotionError> {
+    /// A path for `r.arm` within `r.limits` from `r.start` through the
+    /// end-effector `r.goals` in order, clear of `r.shapes`; `seed` makes it
+    /// repeatable.
+    pub fn plan(&mut self, r: &Request<'_>, seed: u64) -> Result<MotionPath, MotionError> {
         let margin = self.params.margin_mm;
-        self.plan_within(arm, limits, start, goals, shapes, seed, margin)
+        self.plan_within(r, seed, margin)
     }
 
     /// [`MotionPlanner::plan`] keeping `margin_mm` from the capsules instead of
     /// [`MotionParams::margin_mm`] (an arm already nearer than that to an obstacle
     /// can only leave by a path that starts nearer).
-    #[allow(clippy::too_many_arguments)]
     pub fn plan_within(
         &mut self,
-        arm: &ArmModel,
-        limits: &JointLimits,
-        start: &Joints,
-        goals: &[Pose],
-        shapes: &Shapes,
+        r: &Request<'_>,
         seed: u64,
         margin_mm: f64,
     ) -> Result<MotionPath, MotionError> {
+        let Request {
+            arm,
+            limits,
+            start,
+            goals,
+            shapes,
+        } = *r;
         let params = MotionParams {
             margin_mm,
             ..self.params

@@ -3,6 +3,22 @@
 use super::*;
 use crate::arm::joints_from;
 
+fn request<'a>(
+    arm: &'a ArmModel,
+    limits: &'a JointLimits,
+    start: &'a Joints,
+    goals: &'a [Pose],
+    shapes: &'a Shapes,
+) -> Request<'a> {
+    Request {
+        arm,
+        limits,
+        start,
+        goals,
+        shapes,
+    }
+}
+
 fn setup() -> (ArmModel, JointLimits) {
     (
         ArmModel::paper(),
@@ -23,7 +39,7 @@ fn a_path_goes_round_a_wall_between_the_arm_and_the_goal() {
     let shapes = Shapes::swept(&centres, &centres, &radii);
     let mut p = MotionPlanner::new(MotionParams::default());
     let path = p
-        .plan(&arm, &limits, &start, &[goal], &shapes, 7)
+        .plan(&request(&arm, &limits, &start, &[goal], &shapes), 7)
         .expect("a path");
     let w = path.waypoints();
     assert_eq!(w[0], start);
@@ -50,7 +66,7 @@ fn a_path_goes_round_a_wall_between_the_arm_and_the_goal() {
     assert!(p.still_clear(&arm, &limits, &path, &start, &shapes));
     // Same inputs, same path.
     let again = MotionPlanner::new(MotionParams::default())
-        .plan(&arm, &limits, &start, &[goal], &shapes, 7)
+        .plan(&request(&arm, &limits, &start, &[goal], &shapes), 7)
         .expect("a path");
     assert_eq!(again.waypoints(), path.waypoints());
 }
@@ -63,7 +79,7 @@ fn unreachable_or_blocked_goals_are_refused_by_name() {
     let none = Shapes::default();
     let far = Pose::new(5000.0, 0.0, 0.0);
     assert_eq!(
-        p.plan(&arm, &limits, &start, &[far], &none, 1),
+        p.plan(&request(&arm, &limits, &start, &[far], &none), 1),
         Err(MotionError::NoGoalConfiguration { index: 0 })
     );
     // An obstacle on the arm itself.
@@ -73,11 +89,13 @@ fn unreachable_or_blocked_goals_are_refused_by_name() {
     let blocked = Shapes::swept(&on, &on, &[10.0]);
     assert_eq!(
         p.plan(
-            &arm,
-            &limits,
-            &start,
-            &[Pose::new(300.0, 300.0, 0.0)],
-            &blocked,
+            &request(
+                &arm,
+                &limits,
+                &start,
+                &[Pose::new(300.0, 300.0, 0.0)],
+                &blocked
+            ),
             1
         ),
         Err(MotionError::StartBlocked)

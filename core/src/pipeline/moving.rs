@@ -9,7 +9,7 @@
 use super::types::far_side;
 use super::{PathChoice, PipelineParams, PlanOutcome};
 use crate::arm::{ArmModel, JointLimits};
-use crate::motion::{MotionError, MotionPath, MotionPlanner, Shapes};
+use crate::motion::{MotionError, MotionPath, MotionPlanner, Request, Shapes};
 use crate::types::*;
 
 /// The motion side of a [`super::ScenePlanner`].
@@ -120,11 +120,22 @@ impl Moving {
         // (fig12: a 15-configuration detour via C, grasped at 10.25 s; straight, 5
         // configurations and 9.05 s). The via point is the fallback when no straight
         // path is found.
-        let mut found = self.shortest(&arm, &limits, q, &[grasp], &shapes, &now[..n]);
+        let straight = Request {
+            arm: &arm,
+            limits: &limits,
+            start: q,
+            goals: &[grasp],
+            shapes: &shapes,
+        };
+        let mut found = self.shortest(&straight, &now[..n]);
         if found.is_err()
             && let Some(v) = self.via_goal(&arm, q, plan, &now[..n], &at_grasp[..n])
         {
-            found = self.shortest(&arm, &limits, q, &[v, grasp], &shapes, &now[..n]);
+            let via = Request {
+                goals: &[v, grasp],
+                ..straight
+            };
+            found = self.shortest(&via, &now[..n]);
         }
         match found {
             Ok(p) => {
@@ -164,28 +175,20 @@ impl Moving {
         Some(Pose::new(w.x, w.y, self.psi))
     }
 
-    /// The shortest of [`TRIES`] seeded motion plans through `goals` (see
+    /// The shortest of [`TRIES`] seeded motion plans for `r` (see
     /// [`Moving::attempt`]); gives up after [`GIVE_UP_AFTER`] tries that all failed.
     /// Several seeds, the shortest path kept: one random tree is chaotic in its
     /// inputs (obstacle estimates a few millimetres apart grow different trees, so
     /// the run and the offline loop went different ways round), the shortest of a
     /// few much less so, and it is the better path.
-    fn shortest(
-        &mut self,
-        arm: &ArmModel,
-        limits: &JointLimits,
-        q: &Joints,
-        goals: &[Pose],
-        shapes: &Shapes,
-        now: &[Point],
-    ) -> Result<MotionPath, MotionError> {
+    fn shortest(&mut self, r: &Request<'_>, now: &[Point]) -> Result<MotionPath, MotionError> {
         let mut found = Err(MotionError::StartBlocked);
         let mut best = f64::INFINITY;
         for try_index in 0..TRIES {
             let seed = SEED
                 .wrapping_add(self.failed_in_a_row)
                 .wrapping_add(try_index * SEED_STRIDE);
-            match self.attempt(arm, limits, q, goals, shapes, now, seed) {
+            match self.attempt(r, now, seed) {
                 Ok(p) => {
                     let len = p.length_rad();
                     if len < best {
@@ -205,35 +208,32 @@ impl Moving {
         found
     }
 
-    /// One motion plan from `q` through `goals` with `seed`: against the swept
-    /// `shapes`, else (the arm already inside a swept obstacle) against where the
+    /// One motion plan for `r` with `seed`: against the swept `r.shapes`, else (the arm already inside a swept obstacle) against where the
     /// obstacles are `now` only (the constraints keep it off them), and when it is
     /// nearer to one than the margin (pressed on it by the constraints), with a
     /// margin of half its clearance, so the path can start where the arm is.
-    #[allow(clippy::too_many_arguments)]
     fn attempt(
         &mut self,
-        arm: &ArmModel,
-        limits: &JointLimits,
-        q: &Joints,
-        goals: &[Pose],
-        shapes: &Shapes,
+        r: &Request<'_>,
         now: &[Point],
         seed: u64,
     ) -> Result<MotionPath, MotionError> {
-        let found = self.planner.plan(arm, limits, q, goals, shapes, seed);
+        let found = self.planner.plan(r, seed);
         if found.is_ok() {
             return found;
         }
         let n = now.len();
         let still = Shapes::swept(now, now, &self.radii[..n]);
-        match self.planner.plan(arm, limits, q, goals, &still, seed) {
+        let r = Request {
+            shapes: &still,
+            ..*r
+        };
+        match self.planner.plan(&r, seed) {
             Err(MotionError::StartBlocked) => {
                 let margin = self.planner.params().margin_mm;
-                let within = margin.min(0.5 * still.clearance_at(arm, q));
+                let within = margin.min(0.5 * still.clearance_at(r.arm, r.start));
                 if within > MIN_ESCAPE_MARGIN_MM {
-                    self.planner
-                        .plan_within(arm, limits, q, goals, &still, seed, within)
+                    self.planner.plan_within(&r, seed, within)
                 } else {
                     Err(MotionError::StartBlocked)
                 }

@@ -11,7 +11,7 @@
 //!
 //! [`Tracker::tick`] allocates nothing and reads no clock: `dt` comes in.
 
-use crate::arm::{ArmModel, JointLimits};
+use crate::arm::{ArmModel, Frames, JointLimits};
 use crate::avoid::{AvoidParams, Avoider, EeAvoidance, Method, MethodOutput, Step, apf, lrcm};
 use crate::control::{ControlLaw, TaskController};
 use crate::dls::DlsParams;
@@ -211,41 +211,55 @@ impl Tracker {
     pub fn tick(&mut self, q: &Joints, goal: &Goal, obstacles: &[Obstacle], dt: f64) -> TickOutput {
         let frames = self.model.frames(q);
         let pose = frames.pose();
-        let mut error = goal.pose - pose;
-        error.z = wrap_angle(error.z);
-        let speed = goal.velocity.xy().norm();
-        let mut dx = self.law.step(&error, speed, dt) + goal.velocity * dt;
-        let step = dx.xy().norm();
-        let max_step = self.params.max_speed_mm_s * dt;
-        if step > max_step && step > 0.0 {
-            dx.x *= max_step / step;
-            dx.y *= max_step / step;
-        }
-        dx.z = dx.z.clamp(
-            -self.params.max_rate_rad_s * dt,
-            self.params.max_rate_rad_s * dt,
-        );
-
-        let ee = frames.end_effector();
-        match self.params.ee_avoidance {
-            EeAvoidance::Lrcm => {
-                let d = lrcm::deflect(dx.xy(), ee, goal.pose.xy(), obstacles, &self.params.avoid);
-                dx.x = d.x;
-                dx.y = d.y;
-            }
-            EeAvoidance::Apf => {
-                let f = apf::repulsion(ee, obstacles, &self.params.avoid) * dt;
-                dx.x += f.x;
-                dx.y += f.y;
-            }
-            EeAvoidance::Off => {}
-        }
+        let (dx, error) = task_step(&mut self.law, &self.params, &frames, goal, obstacles, dt);
         let shaping = !matches!(self.params.ee_avoidance, EeAvoidance::Off);
         let method = self.run(q, &frames, obstacles, dt, |a, step| {
             a.track(step, shaping, dx)
         });
         output(q, pose, error, method, dt)
     }
+}
+
+/// The tick's task step `dX` (mm, mm, rad per tick) and the pose error `e`: the
+/// control law's step towards `goal` plus its feedforward (eqs. 2-5 or 7-10),
+/// speed-capped, then the end-effector avoidance (LRCM, eqs. 23-28, or the
+/// potential field). The bench's naive tick (`pursuit bench`) shares it.
+pub fn task_step(
+    law: &mut TaskController,
+    p: &TrackerParams,
+    frames: &Frames,
+    goal: &Goal,
+    obstacles: &[Obstacle],
+    dt: f64,
+) -> (Pose, Pose) {
+    let pose = frames.pose();
+    let mut error = goal.pose - pose;
+    error.z = wrap_angle(error.z);
+    let speed = goal.velocity.xy().norm();
+    let mut dx = law.step(&error, speed, dt) + goal.velocity * dt;
+    let step = dx.xy().norm();
+    let max_step = p.max_speed_mm_s * dt;
+    if step > max_step && step > 0.0 {
+        dx.x *= max_step / step;
+        dx.y *= max_step / step;
+    }
+    dx.z = dx.z.clamp(-p.max_rate_rad_s * dt, p.max_rate_rad_s * dt);
+
+    let ee = frames.end_effector();
+    match p.ee_avoidance {
+        EeAvoidance::Lrcm => {
+            let d = lrcm::deflect(dx.xy(), ee, goal.pose.xy(), obstacles, &p.avoid);
+            dx.x = d.x;
+            dx.y = d.y;
+        }
+        EeAvoidance::Apf => {
+            let f = apf::repulsion(ee, obstacles, &p.avoid) * dt;
+            dx.x += f.x;
+            dx.y += f.y;
+        }
+        EeAvoidance::Off => {}
+    }
+    (dx, error)
 }
 
 fn output(q: &Joints, pose: Pose, error: Pose, method: MethodOutput, dt: f64) -> TickOutput {

@@ -1,8 +1,9 @@
 //! The control tick done "the naive way", as a general-purpose linear-algebra
 //! library invites: a heap `DMatrix` Jacobian, the damped pseudo-inverse through a
 //! full SVD (`DMatrix::svd` + `pseudo_inverse`) and the null-space projector
-//! `I - J* J` built as a dense N x N matrix. Everything else (the control law,
-//! LRCM, the last-link turn-away, the null-space gradient of eq. 29, the speed caps,
+//! `I - J* J` built as a dense N x N matrix. The task step (the control law, the
+//! speed caps, LRCM) is the tracker's own ([`pursuit_core::tracker::task_step`]);
+//! everything else (the last-link turn-away, the null-space gradient of eq. 29,
 //! the joint limits and the contact guard) is the same math as
 //! [`pursuit_core::tracker::Tracker::tick`], step for step, so the two give the same
 //! joint step (checked in the tests to 1e-6 rad).
@@ -15,10 +16,10 @@
 
 use nalgebra::{DMatrix, DVector};
 use pursuit_core::arm::{ArmModel, Frames, JointLimits};
-use pursuit_core::avoid::{EeAvoidance, Method, PaperParams, apf, last_link, lrcm, nullspace};
+use pursuit_core::avoid::{EeAvoidance, Method, PaperParams, last_link, nullspace};
 use pursuit_core::control::TaskController;
 use pursuit_core::geometry::segment_point_distance;
-use pursuit_core::tracker::{Goal, TrackerParams};
+use pursuit_core::tracker::{Goal, TrackerParams, task_step};
 use pursuit_core::types::*;
 
 /// The naive tracker (see the module doc). Allocates on every tick.
@@ -55,32 +56,7 @@ impl NaiveTracker {
             Method::Constrained(_) => PaperParams::default(),
         };
         let frames = self.model.frames(q);
-        let pose = frames.pose();
-        let mut error = goal.pose - pose;
-        error.z = wrap_angle(error.z);
-        let speed = goal.velocity.xy().norm();
-        let mut dx = self.law.step(&error, speed, dt) + goal.velocity * dt;
-        let step = dx.xy().norm();
-        let max_step = p.max_speed_mm_s * dt;
-        if step > max_step && step > 0.0 {
-            dx.x *= max_step / step;
-            dx.y *= max_step / step;
-        }
-        dx.z = dx.z.clamp(-p.max_rate_rad_s * dt, p.max_rate_rad_s * dt);
-        let ee = frames.end_effector();
-        match p.ee_avoidance {
-            EeAvoidance::Lrcm => {
-                let d = lrcm::deflect(dx.xy(), ee, goal.pose.xy(), obstacles, &p.avoid);
-                dx.x = d.x;
-                dx.y = d.y;
-            }
-            EeAvoidance::Apf => {
-                let f = apf::repulsion(ee, obstacles, &p.avoid) * dt;
-                dx.x += f.x;
-                dx.y += f.y;
-            }
-            EeAvoidance::Off => {}
-        }
+        let (mut dx, _) = task_step(&mut self.law, &p, &frames, goal, obstacles, dt);
         if !matches!(p.ee_avoidance, EeAvoidance::Off) {
             dx.z += last_link::attitude_rate(&frames, obstacles, &p.avoid) * dt;
         }

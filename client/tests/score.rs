@@ -6,10 +6,20 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use pursuit_client::reproduction::synthetic;
+use pursuit_client::reproduction::{PAPER_METHOD, synthetic};
 use pursuit_client::score::{scene, suite};
 use pursuit_core::scenario::Override;
 use serde_json::Value;
+
+/// A scene's results that a suite row and a rerun of it with `simulate` share.
+const RESULT_KEYS: [&str; 6] = [
+    "grasped",
+    "t_grasp_s",
+    "path",
+    "min_clearance_mm",
+    "collisions",
+    "first_contact",
+];
 
 fn pursuit(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_pursuit"))
@@ -48,14 +58,6 @@ fn read(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
-/// The keys that make a scenario run the paper's algorithm, as `reproduce` runs it.
-const PAPER: [&str; 4] = [
-    "controller.avoidance=paper",
-    "planner.replan=false",
-    "planner.arc_approach=false",
-    "planner.motion=false",
-];
-
 #[test]
 fn simulate_fig12_is_reproduce_synthetic_and_the_same_bytes_twice() {
     let rows = synthetic::rows().expect("reproduce synthetic");
@@ -65,7 +67,7 @@ fn simulate_fig12_is_reproduce_synthetic_and_the_same_bytes_twice() {
         .expect("the prediction row");
     // fig12 runs the default method; `reproduce synthetic` pins the paper's, so
     // `simulate` with the paper's keys set is the same loop, sample for sample.
-    let paper = PAPER.map(|s| Override::parse(s).expect("override parses"));
+    let paper = PAPER_METHOD.map(|s| Override::parse(s).expect("override parses"));
     let run = scene::run(&pursuit_client::scenarios::load("fig12", &paper).expect("fig12"))
         .expect("runs");
     assert_eq!(run.result.t_grasp_s, with.result.t_grasp_s);
@@ -76,7 +78,7 @@ fn simulate_fig12_is_reproduce_synthetic_and_the_same_bytes_twice() {
     let (a, b) = (d.join("a"), d.join("b"));
     for dir in [&a, &b] {
         let mut args = vec!["simulate", "--scenario", "fig12", "--json"];
-        for set in PAPER {
+        for set in PAPER_METHOD {
             args.extend(["--set", set]);
         }
         args.extend(["--out", dir.to_str().expect("utf-8")]);
@@ -219,15 +221,7 @@ fn same_seed_same_scoreboard_whatever_the_jobs_and_rows_rerun_alone() {
     assert_eq!(j["count"], 12);
     let rows = j["scenes"].as_array().expect("rows");
     assert_eq!(rows.len(), 12);
-    for k in [
-        "name",
-        "grasped",
-        "t_grasp_s",
-        "path",
-        "min_clearance_mm",
-        "collisions",
-        "first_contact",
-    ] {
+    for k in std::iter::once("name").chain(RESULT_KEYS) {
         let key = if k == "name" { "scenario" } else { k };
         assert!(rows[0].get(key).is_some(), "row lacks {key}");
     }
@@ -264,14 +258,7 @@ fn same_seed_same_scoreboard_whatever_the_jobs_and_rows_rerun_alone() {
         d.join("rerun").to_str().expect("utf-8"),
     ])))
     .expect("json");
-    for k in [
-        "grasped",
-        "t_grasp_s",
-        "path",
-        "min_clearance_mm",
-        "collisions",
-        "first_contact",
-    ] {
+    for k in RESULT_KEYS {
         assert_eq!(again[k], row[k], "{k}");
     }
     std::fs::remove_dir_all(&d).expect("cleanup");

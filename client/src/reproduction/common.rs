@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use pursuit_core::control::ControlLaw;
-use pursuit_core::scenario::AvoidanceKind;
+use pursuit_core::scenario::Override;
 use pursuit_core::sim::{self, SimConfig, SimResult};
 
 /// Control step of every reproduction, s: the daemon's default 1 kHz.
@@ -13,13 +13,22 @@ pub const DT: f64 = 0.001;
 /// `planner.arc_approach = false`: straight at the goal): the
 /// reproduction is of the paper, whatever the scenario's defaults are.
 pub fn config(name: &str) -> Result<SimConfig> {
-    let mut s = crate::scenarios::load(name, &[])?;
-    s.controller.avoidance = AvoidanceKind::Paper;
-    s.planner.replan = false;
-    s.planner.arc_approach = false;
-    s.planner.motion = false;
+    let set = PAPER_METHOD
+        .iter()
+        .map(|k| Override::parse(k))
+        .collect::<Result<Vec<_>, _>>()?;
+    let s = crate::scenarios::load(name, &set)?;
     Ok(s.sim_config(DT)?)
 }
+
+/// The scenario keys (`--set` form) that make a scenario run the paper's algorithm,
+/// as every reproduction runs it.
+pub const PAPER_METHOD: [&str; 4] = [
+    "controller.avoidance=paper",
+    "planner.replan=false",
+    "planner.arc_approach=false",
+    "planner.motion=false",
+];
 
 /// Runs `cfg` with the control law replaced by `law`.
 pub fn run_with_law(cfg: &SimConfig, law: ControlLaw) -> Result<SimResult> {

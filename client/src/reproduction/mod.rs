@@ -29,6 +29,8 @@ pub mod prediction;
 pub mod section;
 pub mod synthetic;
 
+pub use common::PAPER_METHOD;
+
 pub use section::{Section, figure_path, to_json};
 
 /// The simulations `pursuit reproduce` can run.

@@ -10,18 +10,14 @@ use pursuit_client::measurement::planner::{OBSERVATION_HZ, observation};
 use pursuit_core::arm::{ArmModel, joints_from};
 use pursuit_core::pipeline::{PipelineParams, ScenePlanner};
 use pursuit_core::predict::{PredictMode, PredictParams};
-use pursuit_rt::alloc_count::{CountingAlloc, count_allocs};
+use pursuit_rt::alloc_count::{CountingAlloc, count_a_vec_push, count_allocs};
 
 #[global_allocator]
 static A: CountingAlloc = CountingAlloc;
 
 #[test]
 fn control_the_counter_sees_a_vec_push() {
-    let n = count_allocs(|| {
-        let mut v: Vec<u64> = black_box(Vec::new());
-        v.push(black_box(1));
-        black_box(&v);
-    });
+    let n = count_a_vec_push();
     assert!(n >= 1, "a Vec push must count, got {n}");
 }
 

@@ -8,29 +8,44 @@
 mod common;
 mod observe;
 
+use std::path::PathBuf;
 use std::time::Duration;
 
 /// `TICK_COMMAND` is bit 7 of the daemon's tick flags (`pursuitd::control`).
 const COMMAND_FLAG_COUNTER: &str = "flag_bit_7";
 
-#[test]
-fn a_ten_second_run_records_every_command_readable_by_the_mcap_package() {
-    let prefix = common::prefix("rec");
-    let dir = common::temp_dir("rec");
+/// `pursuit run --json` on the default scenario for `duration` s under its own
+/// prefix (`tag`), with `extra` arguments; returns the prefix, the temporary
+/// directory, the run directory and the summary. Panics if the run fails.
+fn run_json(
+    tag: &str,
+    duration: &str,
+    extra: &[&str],
+) -> (String, PathBuf, PathBuf, serde_json::Value) {
+    let prefix = common::prefix(tag);
+    let dir = common::temp_dir(tag);
     let run = dir.join("run");
     let run_s = run.display().to_string();
-    let (status, stdout, stderr) = common::pursuit(&[
+    let mut args = vec![
         "run",
         "--prefix",
         &prefix,
         "--duration",
-        "10",
+        duration,
         "--out",
         &run_s,
         "--json",
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    let (status, stdout, stderr) = common::pursuit(&args);
     assert!(status.success(), "pursuit run failed: {stderr}\n{stdout}");
-    let summary: serde_json::Value = serde_json::from_str(&stdout).expect("summary json");
+    let summary = serde_json::from_str(&stdout).expect("summary json");
+    (prefix, dir, run, summary)
+}
+
+#[test]
+fn a_ten_second_run_records_every_command_readable_by_the_mcap_package() {
+    let (prefix, dir, run, summary) = run_json("rec", "10", &[]);
     let rec = &summary["recording"];
     assert_eq!(rec["complete"], true, "{summary:#}");
     assert_eq!(rec["lost"], 0, "{summary:#}");
@@ -168,23 +183,7 @@ fn a_ten_second_run_records_every_command_readable_by_the_mcap_package() {
 
 #[test]
 fn no_record_leaves_no_recording() {
-    let prefix = common::prefix("norec");
-    let dir = common::temp_dir("norec");
-    let run = dir.join("run");
-    let run_s = run.display().to_string();
-    let (status, stdout, stderr) = common::pursuit(&[
-        "run",
-        "--prefix",
-        &prefix,
-        "--duration",
-        "1",
-        "--out",
-        &run_s,
-        "--json",
-        "--no-record",
-    ]);
-    assert!(status.success(), "pursuit run failed: {stderr}\n{stdout}");
-    let summary: serde_json::Value = serde_json::from_str(&stdout).expect("summary json");
+    let (prefix, dir, run, summary) = run_json("norec", "1", &["--no-record"]);
     assert!(summary.get("recording").is_none(), "{summary:#}");
     assert!(!run.join("run.mcap").exists());
     common::remove_shm(&prefix);

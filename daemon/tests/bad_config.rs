@@ -10,23 +10,9 @@ use common::TestPrefix;
 
 /// Runs pursuitd with `--config path`; returns (success, stderr).
 fn run_with(p: &TestPrefix, path: &Path) -> (bool, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_pursuitd"))
-        .arg("--config")
-        .arg(path)
-        .arg("--prefix")
-        .arg(&p.prefix)
-        .arg("--duration")
-        .arg("0.2")
-        .output()
-        .expect("run pursuitd");
-    assert!(
-        p.shm_files().is_empty(),
-        "no shared memory on a refused start"
-    );
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    let path = path.to_str().expect("utf-8 path");
+    let (ok, err, _) = run_args(p, &["--config", path]);
+    (ok, err)
 }
 
 fn refused(n: u32, text: &str, key: &str, reason: &str) {

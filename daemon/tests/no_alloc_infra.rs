@@ -5,7 +5,7 @@
 
 use std::hint::black_box;
 
-use pursuit_rt::alloc_count::{CountingAlloc, count_allocs};
+use pursuit_rt::alloc_count::{CountingAlloc, count_a_vec_push, count_allocs};
 use pursuit_rt::clock::monotonic_ns;
 use pursuit_rt::handoff::handoff;
 use pursuit_rt::timing::Periodic;
@@ -18,11 +18,7 @@ const N: u64 = 1000;
 
 #[test]
 fn control_the_counter_sees_a_vec_push() {
-    let n = count_allocs(|| {
-        let mut v: Vec<u64> = black_box(Vec::new());
-        v.push(black_box(1));
-        black_box(&v);
-    });
+    let n = count_a_vec_push();
     assert!(n >= 1, "a Vec push must count, got {n}");
     let grows = count_allocs(|| {
         let mut v: Vec<u64> = Vec::new();

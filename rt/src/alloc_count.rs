@@ -79,3 +79,14 @@ pub fn count_allocs(f: impl FnOnce()) -> usize {
     f();
     thread_allocs() - before
 }
+
+/// How many allocations the current thread makes while a `Vec` gets its first
+/// element: at least 1 when [`CountingAlloc`] is the global allocator. A test
+/// binary's control that its counter counts at all (so its zero counts can fail).
+pub fn count_a_vec_push() -> usize {
+    count_allocs(|| {
+        let mut v: Vec<u64> = std::hint::black_box(Vec::new());
+        v.push(std::hint::black_box(1));
+        std::hint::black_box(&v);
+    })
+}

@@ -190,25 +190,10 @@ fn fig11_virtual_controller_converges_sooner() {
             let obj = fig11_object(speed, offset, heading);
             let duration = 5.0;
             let q0 = fig11_q0();
-            let v = run(ControlLaw::Virtual(vp), &arm, &arm, &q0, &obj, DT, duration);
-            let a = run(
-                ControlLaw::Common(common_a),
-                &arm,
-                &arm,
-                &q0,
-                &obj,
-                DT,
-                duration,
-            );
-            let b = run(
-                ControlLaw::Common(common_b),
-                &arm,
-                &arm,
-                &q0,
-                &obj,
-                DT,
-                duration,
-            );
+            let run_law = |law| run(law, &arm, &arm, &q0, &obj, DT, duration);
+            let v = run_law(ControlLaw::Virtual(vp));
+            let a = run_law(ControlLaw::Common(common_a));
+            let b = run_law(ControlLaw::Common(common_b));
             let g =
                 (vp.k_p * vp.eta(speed) + 0.5 * vp.k_s * vp.alpha(speed) * vp.eta(speed)) * vp.mu;
             print(&format!("{speed} mm/s virtual (Table 5)"), &v);
@@ -256,24 +241,9 @@ fn fig11_virtual_controller_converges_sooner() {
 fn simulation1_virtual_controller_converges_sooner() {
     let arm = ArmModel::paper();
     let duration = 2.0 * std::f64::consts::PI;
-    let v = run(
-        ControlLaw::Virtual(VirtualParams::table1()),
-        &arm,
-        &arm,
-        &table2_q0(),
-        &sim1_object,
-        DT,
-        duration,
-    );
-    let c = run(
-        ControlLaw::Common(CommonParams::default()),
-        &arm,
-        &arm,
-        &table2_q0(),
-        &sim1_object,
-        DT,
-        duration,
-    );
+    let run_law = |law| run(law, &arm, &arm, &table2_q0(), &sim1_object, DT, duration);
+    let v = run_law(ControlLaw::Virtual(VirtualParams::table1()));
+    let c = run_law(ControlLaw::Common(CommonParams::default()));
     println!(
         "Simulation 1, start X0 = {:?}, X_obj(0) = {:?}",
         arm.pose(&table2_q0()).as_slice(),

@@ -109,6 +109,14 @@ mod tests {
     use super::*;
     use nalgebra::{DMatrix, DVector};
 
+    /// Samples at `t = 1, 2, ...` for the dense comparisons.
+    const SAMPLES: [f64; 7] = [1.0, 3.5, 2.0, 8.0, 7.5, 4.0, 9.0];
+
+    /// The dense design matrix of a degree-`degree` fit at `t = 1 ..= m`.
+    fn design(m: usize, degree: usize) -> DMatrix<f64> {
+        DMatrix::from_fn(m, degree + 1, |r, c| (1.0 + r as f64).powi(c as i32))
+    }
+
     #[test]
     fn recovers_exact_quadratics() {
         for m in 3..12 {
@@ -125,10 +133,9 @@ mod tests {
 
     #[test]
     fn matches_dense_least_squares() {
-        let ys = [1.0, 3.5, 2.0, 8.0, 7.5, 4.0, 9.0];
+        let ys = SAMPLES;
         for degree in 0..=2 {
-            let m = ys.len();
-            let a = DMatrix::from_fn(m, degree + 1, |r, c| (1.0 + r as f64).powi(c as i32));
+            let a = design(ys.len(), degree);
             let coef = a
                 .clone()
                 .svd(true, true)
@@ -150,10 +157,9 @@ mod tests {
 
     #[test]
     fn leverage_matches_the_dense_formula() {
-        let ys = [1.0, 3.5, 2.0, 8.0, 7.5, 4.0, 9.0];
+        let ys = SAMPLES;
         for degree in 0..=2 {
-            let m = ys.len();
-            let a = DMatrix::from_fn(m, degree + 1, |r, c| (1.0 + r as f64).powi(c as i32));
+            let a = design(ys.len(), degree);
             let g_inv = (a.transpose() * &a).try_inverse().expect("regular");
             let f = fit(1.0, &ys, degree).expect("non-empty");
             for t in [0.0f64, 4.0, 12.0] {

@@ -245,7 +245,7 @@ pub struct ControllerSection {
     /// `"constrained"` (ours) or `"paper"`.
     pub avoidance: AvoidanceKind,
     /// Parameters of the constrained method.
-    pub constrained: ConstrainedSection,
+    pub constrained: ConstrainedParams,
 }
 
 impl Default for ControllerSection {
@@ -258,98 +258,7 @@ impl Default for ControllerSection {
             ee_avoidance: EeAvoidance::Lrcm,
             null_space: true,
             avoidance: AvoidanceKind::Constrained,
-            constrained: ConstrainedSection::default(),
-        }
-    }
-}
-
-/// `[controller.constrained]`: see [`ConstrainedParams`] for each key.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ConstrainedSection {
-    /// Stopping distance, mm.
-    pub stop_distance_mm: f64,
-    /// Influence distance, mm.
-    pub influence_mm: f64,
-    /// Fastest approach at the influence distance, mm/s.
-    pub approach_mm_s: f64,
-    /// Most pairs constrained per tick.
-    pub max_pairs: usize,
-    /// Margin from each joint limit, rad.
-    pub joint_margin_rad: f64,
-    /// Return rate to the hold posture, 1/s.
-    pub return_gain: f64,
-    /// Comfort distance, mm.
-    pub comfort_mm: f64,
-    /// Speed away asked at the stopping distance, mm/s.
-    pub comfort_speed_mm_s: f64,
-    /// Weight of a pair's wish at the stopping distance (against the task).
-    pub comfort_weight: f64,
-    /// Band before each joint limit in which the joint is asked away, rad.
-    pub limit_band_rad: f64,
-    /// Speed away from a joint limit asked at the limit, rad/s.
-    pub limit_speed_rad_s: f64,
-    /// Weight of a joint's wish at its limit, mm^2.
-    pub limit_weight: f64,
-    /// A closing gap a link crosses counts this long before it closes, s (0: off).
-    pub gap_warn_s: f64,
-    /// Speed asked of the crossing link's end back through the gap, mm/s.
-    pub gap_speed_mm_s: f64,
-    /// Speed the arm is taken to thread back out at, for the warning time, mm/s.
-    pub gap_thread_mm_s: f64,
-    /// How far past the crossing that end is asked to go, mm.
-    pub gap_past_mm: f64,
-    /// Weight of the gap's wish against the task.
-    pub gap_weight: f64,
-}
-
-impl Default for ConstrainedSection {
-    fn default() -> Self {
-        let p = ConstrainedParams::default();
-        Self {
-            stop_distance_mm: p.stop_distance_mm,
-            influence_mm: p.influence_mm,
-            approach_mm_s: p.approach_mm_s,
-            max_pairs: p.max_pairs,
-            joint_margin_rad: p.joint_margin_rad,
-            return_gain: p.return_gain,
-            comfort_mm: p.comfort_mm,
-            comfort_speed_mm_s: p.comfort_speed_mm_s,
-            comfort_weight: p.comfort_weight,
-            limit_band_rad: p.limit_band_rad,
-            limit_speed_rad_s: p.limit_speed_rad_s,
-            limit_weight: p.limit_weight,
-            gap_warn_s: p.gap_warn_s,
-            gap_speed_mm_s: p.gap_speed_mm_s,
-            gap_thread_mm_s: p.gap_thread_mm_s,
-            gap_past_mm: p.gap_past_mm,
-            gap_weight: p.gap_weight,
-        }
-    }
-}
-
-impl ConstrainedSection {
-    /// The method's parameters (the rest at their defaults).
-    pub fn params(&self) -> ConstrainedParams {
-        ConstrainedParams {
-            stop_distance_mm: self.stop_distance_mm,
-            influence_mm: self.influence_mm,
-            approach_mm_s: self.approach_mm_s,
-            max_pairs: self.max_pairs,
-            joint_margin_rad: self.joint_margin_rad,
-            return_gain: self.return_gain,
-            comfort_mm: self.comfort_mm,
-            comfort_speed_mm_s: self.comfort_speed_mm_s,
-            comfort_weight: self.comfort_weight,
-            limit_band_rad: self.limit_band_rad,
-            limit_speed_rad_s: self.limit_speed_rad_s,
-            limit_weight: self.limit_weight,
-            gap_warn_s: self.gap_warn_s,
-            gap_speed_mm_s: self.gap_speed_mm_s,
-            gap_thread_mm_s: self.gap_thread_mm_s,
-            gap_past_mm: self.gap_past_mm,
-            gap_weight: self.gap_weight,
-            ..ConstrainedParams::default()
+            constrained: ConstrainedParams::default(),
         }
     }
 }
@@ -624,7 +533,6 @@ impl Scenario {
             1.0,
         )?;
         c.constrained
-            .params()
             .validate()
             .map_err(|e| invalid(format!("controller.constrained.{}", e.what), e.to_string()))?;
         let p = &self.planner;
@@ -687,7 +595,7 @@ impl Scenario {
                 null_space: c.null_space,
                 ..PaperParams::default()
             }),
-            AvoidanceKind::Constrained => Method::Constrained(c.constrained.params()),
+            AvoidanceKind::Constrained => Method::Constrained(c.constrained),
         }
     }
 

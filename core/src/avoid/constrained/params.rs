@@ -1,10 +1,14 @@
 //! Parameters of the constrained method, with units and their ranges.
 
+use serde::{Deserialize, Serialize};
+
 /// Most pairs constrained in one tick.
 pub const MAX_PAIRS: usize = 64;
 
-/// Parameters of the constrained method.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Parameters of the constrained method (a scenario's `[controller.constrained]`,
+/// every key optional).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ConstrainedParams {
     /// Stopping distance `d_s`: the constraints keep every link at least this far
     /// from every obstacle's surface, mm. Typical: 5.

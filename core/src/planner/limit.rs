@@ -1,44 +1,10 @@
 //! The polygon that limits one candidate path: its convexity (eq. 21) and the
 //! feasibility criterion (eq. 22).
 
+use super::candidate::{Candidate, Influence};
 use super::params::{NonConvexPolicy, POLYGON_CAPACITY, PlannerParams};
 use crate::geometry;
 use crate::types::*;
-
-/// How a candidate's polygon was used in eq. 22.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Influence {
-    /// The polygon is convex (eq. 21): `L_j` is its perimeter.
-    Polygon,
-    /// The polygon is not convex and [`NonConvexPolicy::ConvexHull`] applies: `L_j`
-    /// is the perimeter of its convex hull.
-    ConvexHull,
-    /// Fewer than 3 vertices (`O`, `A'` and no obstacle): no influence, feasible.
-    TooFewVertices,
-    /// The polygon is not convex and [`NonConvexPolicy::NoInfluence`] applies: no
-    /// influence, feasible.
-    NonConvexIgnored,
-}
-
-impl Influence {
-    /// Whether eq. 22 was evaluated (the polygon limits the path).
-    pub fn limits(self) -> bool {
-        matches!(self, Self::Polygon | Self::ConvexHull)
-    }
-}
-
-/// Eqs. 21-22 for one polygon.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct Evaluation {
-    pub polygon_len: usize,
-    pub convexity_mm2: f64,
-    pub convex: bool,
-    pub influence: Influence,
-    pub perimeter_mm: Option<f64>,
-    pub feasibility_mm: Option<f64>,
-    pub feasible: bool,
-    pub widening_mm: f64,
-}
 
 /// [`evaluate_uncertain`] with every vertex certain.
 #[cfg(test)]
@@ -47,12 +13,13 @@ pub(super) fn evaluate(
     oa_mm: f64,
     reach_mm: f64,
     params: &PlannerParams,
-) -> Evaluation {
+) -> Candidate {
     evaluate_uncertain(poly, &[], oa_mm, reach_mm, params)
 }
 
 /// Evaluates the polygon `poly` (`O, A', ...`, at most [`POLYGON_CAPACITY`]
-/// vertices) limiting one path. `oa_mm` is `|OA'|`, `reach_mm` is `sum l_p`;
+/// vertices) limiting one path: a [`Candidate`] with its polygon's fields set (the
+/// path's own, `path`, `via`, `via_point` and `length_mm`, are the caller's). `oa_mm` is `|OA'|`, `reach_mm` is `sum l_p`;
 /// `radii` (as long as `poly`, or empty: all certain) the 1-sigma radius of each
 /// vertex's predicted position, mm.
 ///
@@ -65,10 +32,10 @@ pub(super) fn evaluate_uncertain(
     oa_mm: f64,
     reach_mm: f64,
     params: &PlannerParams,
-) -> Evaluation {
+) -> Candidate {
     let n = poly.len();
     if n < 3 {
-        return Evaluation {
+        return Candidate {
             polygon_len: n,
             convexity_mm2: 0.0,
             convex: true,
@@ -77,6 +44,7 @@ pub(super) fn evaluate_uncertain(
             feasibility_mm: None,
             feasible: true,
             widening_mm: 0.0,
+            ..Candidate::EMPTY
         };
     }
     let convexity_mm2 = geometry::convexity(poly); // eq. 21
@@ -95,7 +63,7 @@ pub(super) fn evaluate_uncertain(
         0.0
     };
     let feasibility = perimeter.map(|l| l - oa_mm - reach_mm + params.delta_mm + widening_mm); // eq. 22
-    Evaluation {
+    Candidate {
         polygon_len: n,
         convexity_mm2,
         convex,
@@ -104,6 +72,7 @@ pub(super) fn evaluate_uncertain(
         feasibility_mm: feasibility,
         feasible: feasibility.is_none_or(|f| f < 0.0),
         widening_mm,
+        ..Candidate::EMPTY
     }
 }
 

@@ -2,11 +2,11 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
+use crate::Topic;
 use crate::header::Header;
+use crate::message::impl_message;
 use crate::reject::Rejection;
 use crate::validate::{self, ValidationParams, check_header};
-use crate::wire::Reader;
-use crate::{Message, Topic};
 
 /// What a client asks of the daemon.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -51,24 +51,14 @@ pin_layout!(
     CONTROL_REQUEST_SIZE: ControlRequest = 32, fields 24 + 4 + 4
 );
 
-impl Message for ControlRequest {
-    const TOPIC: Topic = Topic::Control;
-    const SIZE: usize = CONTROL_REQUEST_SIZE;
-
-    fn header(&self) -> &Header {
-        &self.header
-    }
-
-    fn from_bytes(bytes: &[u8]) -> Option<Self> {
-        let mut r = Reader::new(bytes, CONTROL_REQUEST_SIZE)?;
-        let m = Self {
-            header: Header::read(&mut r),
-            command: r.u32(),
-            flags: r.u32(),
-        };
-        (r.offset() == CONTROL_REQUEST_SIZE).then_some(m)
-    }
-}
+impl_message!(ControlRequest, Topic::Control, CONTROL_REQUEST_SIZE, |r| {
+    let m = Self {
+        header: Header::read(r),
+        command: r.u32(),
+        flags: r.u32(),
+    };
+    m
+});
 
 impl ControlRequest {
     /// A request of the current protocol version.

@@ -3,10 +3,10 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::header::Header;
+use crate::message::impl_message;
 use crate::reject::{REJECT_COUNTER_SLOTS, RejectReason, Rejection};
 use crate::validate::{self, ValidationParams, check_header};
-use crate::wire::Reader;
-use crate::{MAX_OBSERVED_OBSTACLES, Message, Topic};
+use crate::{MAX_OBSERVED_OBSTACLES, Topic};
 
 /// The daemon's phase (docs/architecture.md, "Phases"), as `DaemonStatus::phase`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -301,54 +301,45 @@ impl DaemonStatus {
     }
 }
 
-impl Message for DaemonStatus {
-    const TOPIC: Topic = Topic::Status;
-    const SIZE: usize = DAEMON_STATUS_SIZE;
-
-    fn header(&self) -> &Header {
-        &self.header
-    }
-
-    fn from_bytes(bytes: &[u8]) -> Option<Self> {
-        let mut r = Reader::new(bytes, DAEMON_STATUS_SIZE)?;
-        let mut m = Self {
-            header: Header::read(&mut r),
-            phase: r.u32(),
-            flags: r.u32(),
-            pid: r.u32(),
-            path: r.u32(),
-            path_obstacle_id: r.u32(),
-            joint_count: r.u32(),
-            rate_hz: r.f64(),
-            ticks: r.u64(),
-            missed_deadlines: r.u64(),
-            plant_losses: r.u64(),
-            scene_losses: r.u64(),
-            phase_transitions: r.u64(),
-            error_count: r.u64(),
-            rejected: r.u64s(),
-            ..Self::default()
+impl_message!(DaemonStatus, Topic::Status, DAEMON_STATUS_SIZE, |r| {
+    let mut m = Self {
+        header: Header::read(r),
+        phase: r.u32(),
+        flags: r.u32(),
+        pid: r.u32(),
+        path: r.u32(),
+        path_obstacle_id: r.u32(),
+        joint_count: r.u32(),
+        rate_hz: r.f64(),
+        ticks: r.u64(),
+        missed_deadlines: r.u64(),
+        plant_losses: r.u64(),
+        scene_losses: r.u64(),
+        phase_transitions: r.u64(),
+        error_count: r.u64(),
+        rejected: r.u64s(),
+        ..Self::default()
+    };
+    for l in &mut m.latency {
+        let [count, p50_ns, p99_ns, p999_ns, max_ns] = r.u64s();
+        *l = LatencySummary {
+            count,
+            p50_ns,
+            p99_ns,
+            p999_ns,
+            max_ns,
         };
-        for l in &mut m.latency {
-            let [count, p50_ns, p99_ns, p999_ns, max_ns] = r.u64s();
-            *l = LatencySummary {
-                count,
-                p50_ns,
-                p99_ns,
-                p999_ns,
-                max_ns,
-            };
-        }
-        m.last_error = r.bytes();
-        m.path_changes = r.u64();
-        m.blocked_ns = r.u64();
-        (r.offset() == DAEMON_STATUS_SIZE).then_some(m)
     }
-}
+    m.last_error = r.bytes();
+    m.path_changes = r.u64();
+    m.blocked_ns = r.u64();
+    m
+});
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::reject::reason_of;
     use std::mem::offset_of;
 
     const NOW: u64 = 5_000_000_000;
@@ -372,9 +363,7 @@ mod tests {
     }
 
     fn reason(m: &DaemonStatus) -> Option<RejectReason> {
-        m.validate(NOW, &ValidationParams::default())
-            .err()
-            .map(|e| e.reason())
+        reason_of(m.validate(NOW, &ValidationParams::default()))
     }
 
     #[test]

@@ -4,10 +4,10 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::header::Header;
+use crate::message::impl_message;
 use crate::reject::Rejection;
 use crate::validate::{self, ValidationParams, check_header};
-use crate::wire::Reader;
-use crate::{MAX_JOINTS, Message, Topic};
+use crate::{MAX_JOINTS, Topic};
 
 /// `flags`: hold the current position at zero velocity; targets are ignored.
 pub const COMMAND_HOLD: u32 = 1 << 0;
@@ -52,26 +52,16 @@ impl Default for JointCommand {
     }
 }
 
-impl Message for JointCommand {
-    const TOPIC: Topic = Topic::JointCommand;
-    const SIZE: usize = JOINT_COMMAND_SIZE;
-
-    fn header(&self) -> &Header {
-        &self.header
-    }
-
-    fn from_bytes(bytes: &[u8]) -> Option<Self> {
-        let mut r = Reader::new(bytes, JOINT_COMMAND_SIZE)?;
-        let m = Self {
-            header: Header::read(&mut r),
-            joint_count: r.u32(),
-            flags: r.u32(),
-            position_rad: r.f64s(),
-            velocity_rad_s: r.f64s(),
-        };
-        (r.offset() == JOINT_COMMAND_SIZE).then_some(m)
-    }
-}
+impl_message!(JointCommand, Topic::JointCommand, JOINT_COMMAND_SIZE, |r| {
+    let m = Self {
+        header: Header::read(r),
+        joint_count: r.u32(),
+        flags: r.u32(),
+        position_rad: r.f64s(),
+        velocity_rad_s: r.f64s(),
+    };
+    m
+});
 
 /// A [`JointCommand`] that passed validation. Entries at and above `joint_count`, and
 /// all targets of a hold, are 0.
@@ -138,7 +128,7 @@ impl JointCommand {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reject::RejectReason;
+    use crate::reject::{RejectReason, reason_of};
     use std::mem::offset_of;
 
     const NOW: u64 = 5_000_000_000;
@@ -157,9 +147,7 @@ mod tests {
     }
 
     fn reason(m: &JointCommand) -> Option<RejectReason> {
-        m.validate(NOW, &ValidationParams::default(), Some(6))
-            .err()
-            .map(|e| e.reason())
+        reason_of(m.validate(NOW, &ValidationParams::default(), Some(6)))
     }
 
     #[test]

@@ -33,6 +33,34 @@ pub trait Message:
     fn from_bytes(bytes: &[u8]) -> Option<Self>;
 }
 
+/// `impl Message` for a message type, written once: `impl_message!(Type,
+/// Topic::X, SIZE, |r| { ... })` gives it its topic and size, its `header` field,
+/// and a `from_bytes` that takes exactly `SIZE` bytes and reads the fields in
+/// order with the block (`r` is the [`crate::wire::Reader`]), refusing a decoder
+/// that does not read them all.
+macro_rules! impl_message {
+    ($ty:ty, $topic:expr, $size:expr, |$r:ident| $read:block) => {
+        impl $crate::message::Message for $ty {
+            const TOPIC: $crate::names::Topic = $topic;
+            const SIZE: usize = $size;
+
+            fn header(&self) -> &$crate::header::Header {
+                &self.header
+            }
+
+            fn from_bytes(bytes: &[u8]) -> Option<Self> {
+                let mut reader = $crate::wire::Reader::new(bytes, $size)?;
+                let m = {
+                    let $r = &mut reader;
+                    $read
+                };
+                (reader.offset() == $size).then_some(m)
+            }
+        }
+    };
+}
+pub(crate) use impl_message;
+
 #[cfg(test)]
 mod tests {
     #[test]

@@ -9,11 +9,11 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::header::Header;
+use crate::message::impl_message;
 use crate::plant_to_daemon::JointLimit;
 use crate::reject::Rejection;
 use crate::validate::{self, ValidationParams, check_header};
-use crate::wire::Reader;
-use crate::{MAX_JOINTS, Message, Topic};
+use crate::{MAX_JOINTS, Topic};
 
 /// Bytes of [`PlantDescription::name`] (UTF-8, NUL-padded; all 32 may be used).
 pub const PLANT_NAME_BYTES: usize = 32;
@@ -76,18 +76,13 @@ impl Default for PlantDescription {
     }
 }
 
-impl Message for PlantDescription {
-    const TOPIC: Topic = Topic::PlantDescription;
-    const SIZE: usize = PLANT_DESCRIPTION_SIZE;
-
-    fn header(&self) -> &Header {
-        &self.header
-    }
-
-    fn from_bytes(bytes: &[u8]) -> Option<Self> {
-        let mut r = Reader::new(bytes, PLANT_DESCRIPTION_SIZE)?;
+impl_message!(
+    PlantDescription,
+    Topic::PlantDescription,
+    PLANT_DESCRIPTION_SIZE,
+    |r| {
         let m = Self {
-            header: Header::read(&mut r),
+            header: Header::read(r),
             joint_count: r.u32(),
             flags: r.u32(),
             name: r.bytes(),
@@ -96,9 +91,9 @@ impl Message for PlantDescription {
             position_max_rad: r.f64s(),
             velocity_max_rad_s: r.f64s(),
         };
-        (r.offset() == PLANT_DESCRIPTION_SIZE).then_some(m)
+        m
     }
-}
+);
 
 impl PlantDescription {
     /// Writes `name` into [`Self::name`], cut at [`PLANT_NAME_BYTES`] on a character
@@ -165,31 +160,16 @@ impl PlantDescription {
                 MIN_LINK_LENGTH_MM..=MAX_LINK_LENGTH_MM,
                 src,
             )?;
-            let min =
-                validate::symmetric("position_min_rad", i, self.position_min_rad[i], angle, src)?;
-            let max =
-                validate::symmetric("position_max_rad", i, self.position_max_rad[i], angle, src)?;
-            let vmax = validate::symmetric(
-                "velocity_max_rad_s",
+            out.limits[i] = JointLimit::validated(
                 i,
-                self.velocity_max_rad_s[i],
-                speed,
+                [
+                    self.position_min_rad[i],
+                    self.position_max_rad[i],
+                    self.velocity_max_rad_s[i],
+                ],
+                (angle, speed),
                 src,
             )?;
-            if min >= max || vmax <= 0.0 {
-                return Err(Rejection::InconsistentLimits {
-                    index: i,
-                    min,
-                    max,
-                    max_velocity: vmax,
-                    source_id: src,
-                });
-            }
-            out.limits[i] = JointLimit {
-                min_rad: min,
-                max_rad: max,
-                max_velocity_rad_s: vmax,
-            };
         }
         Ok(out)
     }
@@ -235,7 +215,8 @@ impl ValidPlantDescription {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reject::RejectReason;
+    use crate::Message;
+    use crate::reject::{RejectReason, reason_of};
     use std::mem::offset_of;
 
     const NOW: u64 = 5_000_000_000;
@@ -257,9 +238,7 @@ mod tests {
     }
 
     fn reason(m: &PlantDescription) -> Option<RejectReason> {
-        m.validate(NOW, &ValidationParams::default())
-            .err()
-            .map(|e| e.reason())
+        reason_of(m.validate(NOW, &ValidationParams::default()))
     }
 
     #[test]

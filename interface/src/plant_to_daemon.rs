@@ -3,10 +3,10 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::header::Header;
+use crate::message::impl_message;
 use crate::reject::Rejection;
 use crate::validate::{self, ValidationParams, check_header};
-use crate::wire::Reader;
-use crate::{MAX_JOINTS, Message, Topic};
+use crate::{MAX_JOINTS, Topic};
 
 /// `flags`: commands stopped arriving for longer than the plant's watchdog (default
 /// 10 ms); the plant holds its position at zero velocity.
@@ -86,33 +86,23 @@ impl Default for JointState {
     }
 }
 
-impl Message for JointState {
-    const TOPIC: Topic = Topic::JointState;
-    const SIZE: usize = JOINT_STATE_SIZE;
-
-    fn header(&self) -> &Header {
-        &self.header
-    }
-
-    fn from_bytes(bytes: &[u8]) -> Option<Self> {
-        let mut r = Reader::new(bytes, JOINT_STATE_SIZE)?;
-        let m = Self {
-            header: Header::read(&mut r),
-            joint_count: r.u32(),
-            flags: r.u32(),
-            last_command_sequence: r.u64(),
-            last_command_stamp_ns: r.u64(),
-            commands_refused: r.u64(),
-            watchdog_holds: r.u64(),
-            position_rad: r.f64s(),
-            velocity_rad_s: r.f64s(),
-            position_min_rad: r.f64s(),
-            position_max_rad: r.f64s(),
-            velocity_max_rad_s: r.f64s(),
-        };
-        (r.offset() == JOINT_STATE_SIZE).then_some(m)
-    }
-}
+impl_message!(JointState, Topic::JointState, JOINT_STATE_SIZE, |r| {
+    let m = Self {
+        header: Header::read(r),
+        joint_count: r.u32(),
+        flags: r.u32(),
+        last_command_sequence: r.u64(),
+        last_command_stamp_ns: r.u64(),
+        commands_refused: r.u64(),
+        watchdog_holds: r.u64(),
+        position_rad: r.f64s(),
+        velocity_rad_s: r.f64s(),
+        position_min_rad: r.f64s(),
+        position_max_rad: r.f64s(),
+        velocity_max_rad_s: r.f64s(),
+    };
+    m
+});
 
 /// Limits of one joint, as the plant reports them.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -123,6 +113,37 @@ pub struct JointLimit {
     pub max_rad: f64,
     /// Speed limit, rad/s (> 0).
     pub max_velocity_rad_s: f64,
+}
+
+impl JointLimit {
+    /// Joint `i`'s limits from the wire, `[min, max, max_velocity]`, checked as
+    /// `JointState` and `PlantDescription` both require: each finite, the angles
+    /// within `max_angle` and the speed within `max_speed` (`bounds`), `min < max`
+    /// and `max_velocity > 0`. `src` is the sender, for the rejection.
+    pub(crate) fn validated(
+        i: usize,
+        [min, max, vmax]: [f64; 3],
+        (max_angle, max_speed): (f64, f64),
+        src: u32,
+    ) -> Result<Self, Rejection> {
+        let min = validate::symmetric("position_min_rad", i, min, max_angle, src)?;
+        let max = validate::symmetric("position_max_rad", i, max, max_angle, src)?;
+        let vmax = validate::symmetric("velocity_max_rad_s", i, vmax, max_speed, src)?;
+        if min >= max || vmax <= 0.0 {
+            return Err(Rejection::InconsistentLimits {
+                index: i,
+                min,
+                max,
+                max_velocity: vmax,
+                source_id: src,
+            });
+        }
+        Ok(Self {
+            min_rad: min,
+            max_rad: max,
+            max_velocity_rad_s: vmax,
+        })
+    }
 }
 
 /// The command a state refers to (for the command-to-state round trip).
@@ -191,31 +212,16 @@ impl JointState {
                 validate::symmetric("position_rad", i, self.position_rad[i], angle, src)?;
             out.velocity_rad_s[i] =
                 validate::symmetric("velocity_rad_s", i, self.velocity_rad_s[i], speed, src)?;
-            let min =
-                validate::symmetric("position_min_rad", i, self.position_min_rad[i], angle, src)?;
-            let max =
-                validate::symmetric("position_max_rad", i, self.position_max_rad[i], angle, src)?;
-            let vmax = validate::symmetric(
-                "velocity_max_rad_s",
+            out.limits[i] = JointLimit::validated(
                 i,
-                self.velocity_max_rad_s[i],
-                speed,
+                [
+                    self.position_min_rad[i],
+                    self.position_max_rad[i],
+                    self.velocity_max_rad_s[i],
+                ],
+                (angle, speed),
                 src,
             )?;
-            if min >= max || vmax <= 0.0 {
-                return Err(Rejection::InconsistentLimits {
-                    index: i,
-                    min,
-                    max,
-                    max_velocity: vmax,
-                    source_id: src,
-                });
-            }
-            out.limits[i] = JointLimit {
-                min_rad: min,
-                max_rad: max,
-                max_velocity_rad_s: vmax,
-            };
         }
         if self.last_command_sequence != 0 {
             if self.last_command_stamp_ns > now_ns.saturating_add(p.max_future_ns) {
@@ -238,7 +244,8 @@ impl JointState {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reject::RejectReason;
+    use crate::Message;
+    use crate::reject::{RejectReason, reason_of};
     use std::mem::offset_of;
 
     const NOW: u64 = 5_000_000_000;
@@ -262,9 +269,7 @@ mod tests {
     }
 
     fn reason(m: &JointState) -> Option<RejectReason> {
-        m.validate(NOW, &ValidationParams::default(), Some(6))
-            .err()
-            .map(|e| e.reason())
+        reason_of(m.validate(NOW, &ValidationParams::default(), Some(6)))
     }
 
     #[test]

@@ -355,3 +355,10 @@ mod tests {
         assert!(!f.first(RejectReason::StampTooOld));
     }
 }
+
+/// The reason of a refused validation, `None` when it passed (the message tests'
+/// shorthand).
+#[cfg(test)]
+pub(crate) fn reason_of<T>(r: Result<T, Rejection>) -> Option<RejectReason> {
+    r.err().map(|e| e.reason())
+}

@@ -8,11 +8,11 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::header::Header;
+use crate::message::impl_message;
 use crate::reject::Rejection;
 use crate::scene_to_daemon::{check_circle, check_obstacle_count, check_pose};
 use crate::validate::{self, ValidationParams, check_header};
-use crate::wire::Reader;
-use crate::{MAX_OBSERVED_OBSTACLES, Message, Topic};
+use crate::{MAX_OBSERVED_OBSTACLES, Topic};
 
 /// `GroundTruth::flags`: the object exists (`object_pose`, `object_velocity` hold it).
 pub const TRUTH_OBJECT_PRESENT: u32 = 1 << 0;
@@ -139,51 +139,41 @@ impl Default for GroundTruth {
     }
 }
 
-impl Message for GroundTruth {
-    const TOPIC: Topic = Topic::GroundTruth;
-    const SIZE: usize = GROUND_TRUTH_SIZE;
-
-    fn header(&self) -> &Header {
-        &self.header
-    }
-
-    fn from_bytes(bytes: &[u8]) -> Option<Self> {
-        let mut r = Reader::new(bytes, GROUND_TRUTH_SIZE)?;
-        let mut m = Self {
-            header: Header::read(&mut r),
+impl_message!(GroundTruth, Topic::GroundTruth, GROUND_TRUTH_SIZE, |r| {
+    let mut m = Self {
+        header: Header::read(r),
+        flags: r.u32(),
+        obstacle_count: r.u32(),
+        object_pose: r.f64s(),
+        object_velocity: r.f64s(),
+        ..Self::default()
+    };
+    for o in &mut m.obstacles {
+        *o = TrueObstacle {
+            x_mm: r.f64(),
+            y_mm: r.f64(),
+            radius_mm: r.f64(),
+            vx_mm_s: r.f64(),
+            vy_mm_s: r.f64(),
+            id: r.u32(),
             flags: r.u32(),
-            obstacle_count: r.u32(),
-            object_pose: r.f64s(),
-            object_velocity: r.f64s(),
-            ..Self::default()
         };
-        for o in &mut m.obstacles {
-            *o = TrueObstacle {
-                x_mm: r.f64(),
-                y_mm: r.f64(),
-                radius_mm: r.f64(),
-                vx_mm_s: r.f64(),
-                vy_mm_s: r.f64(),
-                id: r.u32(),
-                flags: r.u32(),
-            };
-        }
-        m.evaluation = Evaluation {
-            joint_state_sequence: r.u64(),
-            joint_state_stamp_ns: r.u64(),
-            scenario_start_ns: r.u64(),
-            grasp_stamp_ns: r.u64(),
-            min_clearance_mm: r.f64(),
-            clearance_mm: r.f64(),
-            ee_position_error_mm: r.f64(),
-            ee_orientation_error_rad: r.f64(),
-            collisions: r.u64(),
-            flags: r.u32(),
-            contacts: r.u32(),
-        };
-        (r.offset() == GROUND_TRUTH_SIZE).then_some(m)
     }
-}
+    m.evaluation = Evaluation {
+        joint_state_sequence: r.u64(),
+        joint_state_stamp_ns: r.u64(),
+        scenario_start_ns: r.u64(),
+        grasp_stamp_ns: r.u64(),
+        min_clearance_mm: r.f64(),
+        clearance_mm: r.f64(),
+        ee_position_error_mm: r.f64(),
+        ee_orientation_error_rad: r.f64(),
+        collisions: r.u64(),
+        flags: r.u32(),
+        contacts: r.u32(),
+    };
+    m
+});
 
 impl GroundTruth {
     /// Checks header, flags, the object pose and velocity when present, the obstacle
@@ -257,7 +247,7 @@ impl Evaluation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reject::RejectReason;
+    use crate::reject::{RejectReason, reason_of};
     use std::mem::offset_of;
 
     const NOW: u64 = 5_000_000_000;
@@ -297,9 +287,7 @@ mod tests {
     }
 
     fn reason(m: &GroundTruth) -> Option<RejectReason> {
-        m.validate(NOW, &ValidationParams::default())
-            .err()
-            .map(|e| e.reason())
+        reason_of(m.validate(NOW, &ValidationParams::default()))
     }
 
     #[test]

@@ -3,10 +3,11 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::header::Header;
+use crate::message::impl_message;
 use crate::reject::Rejection;
 use crate::validate::{self, ValidationParams, check_header};
 use crate::wire::Reader;
-use crate::{MAX_OBSERVED_OBSTACLES, Message, Topic};
+use crate::{MAX_OBSERVED_OBSTACLES, Topic};
 
 /// `Observation::flags`: `object_pose` holds a measurement (else the object was not
 /// seen this frame and the pose is ignored).
@@ -87,29 +88,19 @@ impl ObservedObstacle {
     }
 }
 
-impl Message for Observation {
-    const TOPIC: Topic = Topic::Observation;
-    const SIZE: usize = OBSERVATION_SIZE;
-
-    fn header(&self) -> &Header {
-        &self.header
+impl_message!(Observation, Topic::Observation, OBSERVATION_SIZE, |r| {
+    let mut m = Self {
+        header: Header::read(r),
+        flags: r.u32(),
+        obstacle_count: r.u32(),
+        object_pose: r.f64s(),
+        ..Self::default()
+    };
+    for o in &mut m.obstacles {
+        *o = ObservedObstacle::read(r);
     }
-
-    fn from_bytes(bytes: &[u8]) -> Option<Self> {
-        let mut r = Reader::new(bytes, OBSERVATION_SIZE)?;
-        let mut m = Self {
-            header: Header::read(&mut r),
-            flags: r.u32(),
-            obstacle_count: r.u32(),
-            object_pose: r.f64s(),
-            ..Self::default()
-        };
-        for o in &mut m.obstacles {
-            *o = ObservedObstacle::read(&mut r);
-        }
-        (r.offset() == OBSERVATION_SIZE).then_some(m)
-    }
-}
+    m
+});
 
 /// A validated obstacle.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -241,7 +232,7 @@ impl Observation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reject::RejectReason;
+    use crate::reject::{RejectReason, reason_of};
     use std::mem::offset_of;
 
     const NOW: u64 = 5_000_000_000;
@@ -267,9 +258,7 @@ mod tests {
     }
 
     fn reason(m: &Observation) -> Option<RejectReason> {
-        m.validate(NOW, &ValidationParams::default())
-            .err()
-            .map(|e| e.reason())
+        reason_of(m.validate(NOW, &ValidationParams::default()))
     }
 
     #[test]

@@ -26,8 +26,9 @@ pub struct MotionParams {
     pub ik_iterations: usize,
     /// Shortcut attempts on a path. Typical: 60.
     pub shortcut_tries: usize,
-    /// The guidance tracks the object in the plane once the end-effector is this
-    /// close to the path's goal, mm. Typical: 60.
+    /// The guidance leaves the path and tracks the object in the plane once the
+    /// end-effector is this close to the object (its latest estimate, not the
+    /// path's goal, which the object has moved on from), mm. Typical: 60.
     pub handover_mm: f64,
     /// The guidance moves along the path at this joint speed (the largest joint's),
     /// rad/s. Typical: 1.

@@ -52,12 +52,11 @@ pin_layout!(
 );
 
 impl_message!(ControlRequest, Topic::Control, CONTROL_REQUEST_SIZE, |r| {
-    let m = Self {
+    Self {
         header: Header::read(r),
         command: r.u32(),
         flags: r.u32(),
-    };
-    m
+    }
 });
 
 impl ControlRequest {

@@ -53,14 +53,13 @@ impl Default for JointCommand {
 }
 
 impl_message!(JointCommand, Topic::JointCommand, JOINT_COMMAND_SIZE, |r| {
-    let m = Self {
+    Self {
         header: Header::read(r),
         joint_count: r.u32(),
         flags: r.u32(),
         position_rad: r.f64s(),
         velocity_rad_s: r.f64s(),
-    };
-    m
+    }
 });
 
 /// A [`JointCommand`] that passed validation. Entries at and above `joint_count`, and

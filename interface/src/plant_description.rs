@@ -81,7 +81,7 @@ impl_message!(
     Topic::PlantDescription,
     PLANT_DESCRIPTION_SIZE,
     |r| {
-        let m = Self {
+        Self {
             header: Header::read(r),
             joint_count: r.u32(),
             flags: r.u32(),
@@ -90,8 +90,7 @@ impl_message!(
             position_min_rad: r.f64s(),
             position_max_rad: r.f64s(),
             velocity_max_rad_s: r.f64s(),
-        };
-        m
+        }
     }
 );
 

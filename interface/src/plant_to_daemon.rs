@@ -87,7 +87,7 @@ impl Default for JointState {
 }
 
 impl_message!(JointState, Topic::JointState, JOINT_STATE_SIZE, |r| {
-    let m = Self {
+    Self {
         header: Header::read(r),
         joint_count: r.u32(),
         flags: r.u32(),
@@ -100,8 +100,7 @@ impl_message!(JointState, Topic::JointState, JOINT_STATE_SIZE, |r| {
         position_min_rad: r.f64s(),
         position_max_rad: r.f64s(),
         velocity_max_rad_s: r.f64s(),
-    };
-    m
+    }
 });
 
 /// Limits of one joint, as the plant reports them.

@@ -314,6 +314,13 @@ impl Rejection {
     }
 }
 
+/// The reason of a refused validation, `None` when it passed (the message tests'
+/// shorthand).
+#[cfg(test)]
+pub(crate) fn reason_of<T>(r: Result<T, Rejection>) -> Option<RejectReason> {
+    r.err().map(|e| e.reason())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -354,11 +361,4 @@ mod tests {
         assert!(f.first(RejectReason::StampTooOld));
         assert!(!f.first(RejectReason::StampTooOld));
     }
-}
-
-/// The reason of a refused validation, `None` when it passed (the message tests'
-/// shorthand).
-#[cfg(test)]
-pub(crate) fn reason_of<T>(r: Result<T, Rejection>) -> Option<RejectReason> {
-    r.err().map(|e| e.reason())
 }

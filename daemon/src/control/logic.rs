@@ -138,6 +138,38 @@ fn topic_slot(t: Topic) -> usize {
     }
 }
 
+/// The plant link as the control side sees it (its joint states' freshness).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PlantLink {
+    /// No plant seen yet: no command, phase `waiting`.
+    Never,
+    /// Fresh joint states; `resume`: the next command is the first since the plant
+    /// (re)connected, exactly at its reported position.
+    Connected {
+        /// The next command is a resume.
+        resume: bool,
+    },
+    /// Was connected, no fresh state now: hold, no command, phase `holding`.
+    Lost,
+}
+
+impl PlantLink {
+    fn connected(self) -> bool {
+        matches!(self, PlantLink::Connected { .. })
+    }
+}
+
+/// The scene link (the object observations' freshness).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SceneLink {
+    /// No object observed yet.
+    Never,
+    /// Observed, and not stale.
+    Live,
+    /// Older than `observation_stale_ns`: hold at the measured position.
+    Stale,
+}
+
 /// The control side's state machine around [`Guidance`].
 #[derive(Debug)]
 pub struct ControlLogic {
@@ -148,16 +180,13 @@ pub struct ControlLogic {
     state_seq: SequenceTracker,
     obs_seq: SequenceTracker,
     plant: Option<PlantView>,
-    plant_connected: bool,
-    plant_ever: bool,
-    resume_pending: bool,
+    plant_link: PlantLink,
     last_echo_seq: u64,
     /// Commands the plant's newest state does not reflect yet.
     in_flight: InFlight,
     last_obs_stamp: Option<u64>,
     last_object_stamp: Option<u64>,
-    scene_ever: bool,
-    scene_stale: bool,
+    scene_link: SceneLink,
     pending_obs_stamp: Option<u64>,
     pending_plan: Option<PlanOutcome>,
     /// Plans reported so far (the first plus every path change).
@@ -185,15 +214,12 @@ impl ControlLogic {
             state_seq: SequenceTracker::new(),
             obs_seq: SequenceTracker::new(),
             plant: None,
-            plant_connected: false,
-            plant_ever: false,
-            resume_pending: false,
+            plant_link: PlantLink::Never,
             last_echo_seq: 0,
             in_flight: InFlight::new(),
             last_obs_stamp: None,
             last_object_stamp: None,
-            scene_ever: false,
-            scene_stale: false,
+            scene_link: SceneLink::Never,
             pending_obs_stamp: None,
             pending_plan: None,
             plans_reported: 0,
@@ -212,7 +238,7 @@ impl ControlLogic {
 
     /// Whether a plant is connected.
     pub fn plant_connected(&self) -> bool {
-        self.plant_connected
+        self.plant_link.connected()
     }
 
     /// The guidance (phase machine, plan in force).
@@ -298,8 +324,8 @@ impl ControlLogic {
         if self.obs_buf.object.is_some() {
             self.last_object_stamp = Some(stamp);
             self.pending_obs_stamp = Some(stamp);
-            if !self.scene_ever {
-                self.scene_ever = true;
+            if self.scene_link == SceneLink::Never {
+                self.scene_link = SceneLink::Live;
                 self.events.push(
                     &self.shared,
                     Event::SceneConnected {
@@ -313,8 +339,8 @@ impl ControlLogic {
     fn watch_plant(&mut self, now: u64) {
         let age = self.plant.map(|p| now.saturating_sub(p.stamp_ns));
         let fresh = age.is_some_and(|a| a <= self.p.plant_timeout_ns);
-        if self.plant_connected && !fresh {
-            self.plant_connected = false;
+        if self.plant_link.connected() && !fresh {
+            self.plant_link = PlantLink::Lost;
             self.in_flight.clear();
             self.shared.plant_losses.fetch_add(1, Ordering::Relaxed);
             self.state_seq.reset();
@@ -325,10 +351,10 @@ impl ControlLogic {
                     timeout_ns: self.p.plant_timeout_ns,
                 },
             );
-        } else if !self.plant_connected && fresh {
+        } else if !self.plant_link.connected() && fresh {
             if let Some(p) = self.plant {
-                self.plant_connected = true;
-                self.resume_pending = true;
+                let returned = self.plant_link == PlantLink::Lost;
+                self.plant_link = PlantLink::Connected { resume: true };
                 self.in_flight.clear();
                 let mut position = [0.0; MAX_JOINTS];
                 for (i, x) in position.iter_mut().enumerate().take(self.p.joints) {
@@ -338,12 +364,11 @@ impl ControlLogic {
                     &self.shared,
                     Event::PlantConnected {
                         source_id: p.source_id,
-                        returned: self.plant_ever,
+                        returned,
                         joints: self.p.joints,
                         position,
                     },
                 );
-                self.plant_ever = true;
             }
         }
     }
@@ -352,8 +377,8 @@ impl ControlLogic {
         let budget = self.p.observation_stale_ns;
         let age = self.last_object_stamp.map(|s| now.saturating_sub(s));
         let fresh = age.is_some_and(|a| a <= budget);
-        if self.scene_ever && !self.scene_stale && !fresh {
-            self.scene_stale = true;
+        if self.scene_link == SceneLink::Live && !fresh {
+            self.scene_link = SceneLink::Stale;
             self.shared.scene_losses.fetch_add(1, Ordering::Relaxed);
             self.obs_seq.reset();
             self.events.push(
@@ -363,8 +388,8 @@ impl ControlLogic {
                     budget_ns: budget,
                 },
             );
-        } else if self.scene_stale && fresh {
-            self.scene_stale = false;
+        } else if self.scene_link == SceneLink::Stale && fresh {
+            self.scene_link = SceneLink::Live;
             let source_id = self.obs_seq.last().map_or(0, |(s, _)| s);
             self.events
                 .push(&self.shared, Event::SceneResumed { source_id });
@@ -526,16 +551,17 @@ impl ControlLogic {
             self.guidance.offer_plan(plan, t);
         }
 
-        let fault_hold = input.hold_requested || self.scene_stale;
+        let scene_stale = self.scene_link == SceneLink::Stale;
+        let fault_hold = input.hold_requested || scene_stale;
         self.guidance
-            .set_hold(fault_hold || (self.plant_ever && !self.plant_connected));
+            .set_hold(fault_hold || self.plant_link == PlantLink::Lost);
 
-        let phase = match (self.plant_connected, self.plant) {
-            (true, Some(plant)) => {
+        let phase = match (self.plant_link, self.plant) {
+            (PlantLink::Connected { resume }, Some(plant)) => {
                 let hold_flag = if fault_hold { COMMAND_HOLD } else { 0 };
-                if self.resume_pending {
+                if resume {
                     // First command after a (re)connection: exactly where the plant is.
-                    self.resume_pending = false;
+                    self.plant_link = PlantLink::Connected { resume: false };
                     let mut p = [0.0; MAX_JOINTS];
                     for i in 0..self.p.joints.min(MAX_JOINTS) {
                         p[i] = plant.q[i];
@@ -560,7 +586,7 @@ impl ControlLogic {
                     let g = self.guidance.tick(t, &q, self.p.dt_s);
                     let usable = g.command.iter().all(|x| x.is_finite())
                         && g.velocity.iter().all(|x| x.is_finite());
-                    let (pos, vel) = if self.scene_stale {
+                    let (pos, vel) = if scene_stale {
                         // Nothing fresh to avoid or to follow: stand still where the
                         // arm is (a client's hold with a fresh scene still lets the
                         // constraints move the arm out of an obstacle's way).
@@ -587,7 +613,7 @@ impl ControlLogic {
                     wire_phase(g.phase)
                 }
             }
-            _ if self.plant_ever => Phase::Holding,
+            _ if self.plant_link != PlantLink::Never => Phase::Holding,
             _ => Phase::Waiting,
         };
         if out.command.is_some() {
@@ -613,14 +639,14 @@ impl ControlLogic {
             .last_obs_stamp
             .is_some_and(|s| now.saturating_sub(s) <= self.p.observation_stale_ns);
         let mut conn = 0;
-        if self.plant_connected {
+        if self.plant_link.connected() {
             conn |= STATUS_PLANT_CONNECTED;
             out.flags |= TICK_PLANT_CONNECTED;
         }
         if scene_fresh {
             conn |= STATUS_SCENE_CONNECTED;
         }
-        if !self.scene_stale && self.last_object_stamp.is_some() {
+        if !scene_stale && self.last_object_stamp.is_some() {
             out.flags |= TICK_SCENE_FRESH;
         }
         if fault_hold {

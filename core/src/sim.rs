@@ -8,7 +8,9 @@
 
 use crate::arm::{ArmModel, Frames, JointLimits};
 use crate::geometry::segment_point_distance;
-use crate::pipeline::{Guidance, Observation, Phase, PipelineParams, PlanOutcome, ScenePlanner};
+use crate::pipeline::{
+    Driver, Guidance, Observation, Phase, PipelineParams, PlanOutcome, ScenePlanner,
+};
 use crate::predict::PredictError;
 use crate::scene::{Noise, Scene};
 use crate::types::*;
@@ -178,7 +180,12 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
             return Err(SimError::Timing { what, value });
         }
     }
-    let mut guidance = Guidance::new(cfg.pipeline, cfg.true_arm, cfg.model_arm, cfg.limits);
+    let mut driver = Driver::new(Guidance::new(
+        cfg.pipeline,
+        cfg.true_arm,
+        cfg.model_arm,
+        cfg.limits,
+    ));
     let mut planner = ScenePlanner::new(cfg.pipeline)?;
     planner.set_arm(cfg.true_arm, cfg.limits);
     let mut noise = Noise::new(cfg.seed);
@@ -235,23 +242,26 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
                 };
             }
             obs.count = n;
-            guidance.observe(&obs);
+            driver.observe(&obs);
             if cfg.pipeline.prediction {
                 planner.observe(&obs);
             }
         }
         // The first plan as soon as the observation phase is over, then (re-planning)
         // one per new observation, as the daemon's planner thread does.
-        if guidance.wants_plan(t) && (guidance.plan().is_none() || new_obs) {
-            if let Some(plan) = planner.plan_at(&q, &cfg.true_arm, guidance.is_blocked()) {
-                let first = guidance.plan().is_none();
-                guidance.offer_plan(plan, t);
+        let wanted = driver.wants_plan(t) && (driver.guidance().plan().is_none() || new_obs);
+        if wanted {
+            let blocked = driver.guidance().is_blocked();
+            if let Some(plan) = planner.plan_at(&q, &cfg.true_arm, blocked) {
+                let first = driver.guidance().plan().is_none();
+                driver.offer(plan);
+                driver.hand_over(t);
                 if first {
                     res.predicted_paths = planner.predicted_paths().to_vec();
                 }
             }
         }
-        let out = guidance.tick(t, &q, cfg.dt);
+        let out = driver.tick(t, &q, cfg.dt);
         res.relaxed_ticks += usize::from(out.relaxed);
 
         // Evaluate the true arm before it moves.
@@ -322,7 +332,10 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
             clearance_mm: cl,
             ee_obstacle_mm: ee_ob,
             phase: out.phase,
-            path: guidance.plan().map_or(0, |p| p.choice.path_number()),
+            path: driver
+                .guidance()
+                .plan()
+                .map_or(0, |p| p.choice.path_number()),
             collisions: res.collisions,
             grasped: res.grasped,
         };
@@ -344,6 +357,7 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
         // The ideal arm reaches its command within the tick.
         q = out.command;
     }
+    let guidance = driver.guidance();
     res.plan = guidance.plan().copied();
     res.path_changes = guidance.path_changes();
     res.blocked_s = guidance.blocked_s();

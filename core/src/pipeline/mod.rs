@@ -8,9 +8,11 @@
 //!   bodies, the goal of this tick (the via obstacle first, then the object), and
 //!   the [`crate::tracker::Tracker`] step. Allocation-free.
 //!
-//! The offline simulator ([`crate::sim`]) and the daemon run these same two types;
+//! The offline simulator ([`crate::sim`]) and the daemon run these same two types,
+//! the guidance through one [`Driver`] (observe, offer, hand over, hold, tick);
 //! only who calls them, and on which thread, differs.
 
+mod driver;
 mod follow;
 mod guidance;
 mod moving;
@@ -18,6 +20,7 @@ mod planning;
 pub mod retreat;
 mod types;
 
+pub use driver::Driver;
 pub use guidance::{Guidance, GuidanceOutput};
 pub use planning::ScenePlanner;
 pub use retreat::RetreatParams;

@@ -49,7 +49,8 @@ use crate::types::Point;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-/// The registry: `Variant = "name" | "alias" ... => Type { params: field }` (`field`: the method's parameters in [`PredictParams`]). Generates
+/// The registry: `Variant = "name" | "alias" ... => Type { params: field }`
+/// (`field`: the method's parameters in [`PredictParams`]). Generates
 /// [`PredictMode`] (names, parsing, serde, [`PredictMode::ALL`],
 /// [`PredictMode::min_points`]) and the dispatch enum behind [`Predictor`].
 macro_rules! predictors {

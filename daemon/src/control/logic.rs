@@ -4,9 +4,10 @@
 //! lock-free after construction (atomics and a wait-free ring only), so
 //! [`super::ControlLoop::tick`] stays so too.
 //!
-//! Order of calls per tick, as in the offline simulator (`pursuit_core::sim::run`):
-//! new observation -> `guidance.observe`; `guidance.wants_plan(t)` -> `set_plan`;
-//! `guidance.tick(t, &q, dt)`.
+//! Order of calls per tick, through the same [`Driver`] as the offline simulator
+//! (`pursuit_core::sim::run`): new observation -> `driver.observe`; a new plan from
+//! the planner thread -> `driver.offer`; `driver.hand_over(t)`; `driver.set_hold`;
+//! `driver.tick(t, &q, dt)`.
 //!
 //! Faults (issue 4):
 //! - **Plant lost** (no joint state with a stamp younger than `plant_timeout_ns`):
@@ -24,7 +25,7 @@ use std::sync::Arc;
 use std::sync::atomic::Ordering;
 
 use pursuit_core::Joints;
-use pursuit_core::pipeline::{self, Guidance, PathChoice, PlanOutcome};
+use pursuit_core::pipeline::{self, Driver, Guidance, PathChoice, PlanOutcome};
 use pursuit_interface::daemon_to_client::{
     NO_OBSTACLE_ID, STATUS_PLANT_CONNECTED, STATUS_SCENE_CONNECTED,
 };
@@ -174,7 +175,7 @@ enum SceneLink {
 #[derive(Debug)]
 pub struct ControlLogic {
     p: ControlParams,
-    guidance: Guidance,
+    driver: Driver,
     shared: Arc<Shared>,
     events: EventSink,
     state_seq: SequenceTracker,
@@ -188,7 +189,6 @@ pub struct ControlLogic {
     last_object_stamp: Option<u64>,
     scene_link: SceneLink,
     pending_obs_stamp: Option<u64>,
-    pending_plan: Option<PlanOutcome>,
     /// Plans reported so far (the first plus every path change).
     plans_reported: u64,
     obstacle_ids: [u32; MAX_OBSERVED_OBSTACLES],
@@ -208,7 +208,7 @@ impl ControlLogic {
     ) -> Self {
         Self {
             p: params,
-            guidance,
+            driver: Driver::new(guidance),
             shared,
             events,
             state_seq: SequenceTracker::new(),
@@ -221,7 +221,6 @@ impl ControlLogic {
             last_object_stamp: None,
             scene_link: SceneLink::Never,
             pending_obs_stamp: None,
-            pending_plan: None,
             plans_reported: 0,
             obstacle_ids: [0; MAX_OBSERVED_OBSTACLES],
             obs_buf: pipeline::Observation::empty(0.0),
@@ -243,7 +242,7 @@ impl ControlLogic {
 
     /// The guidance (phase machine, plan in force).
     pub fn guidance(&self) -> &Guidance {
-        &self.guidance
+        self.driver.guidance()
     }
 
     /// Sequence number of the last command built.
@@ -319,7 +318,7 @@ impl ControlLogic {
         {
             *id = o.id;
         }
-        self.guidance.observe(&self.obs_buf);
+        self.driver.observe(&self.obs_buf);
         self.last_obs_stamp = Some(stamp);
         if self.obs_buf.object.is_some() {
             self.last_object_stamp = Some(stamp);
@@ -401,11 +400,13 @@ impl ControlLogic {
     fn report_plan(&mut self) {
         let s = &self.shared;
         s.blocked
-            .store(self.guidance.is_blocked(), Ordering::Relaxed);
-        s.blocked_ns
-            .store((self.guidance.blocked_s() * 1e9) as u64, Ordering::Relaxed);
-        let changes = self.guidance.path_changes();
-        let Some(plan) = self.guidance.plan().copied() else {
+            .store(self.driver.guidance().is_blocked(), Ordering::Relaxed);
+        s.blocked_ns.store(
+            (self.driver.guidance().blocked_s() * 1e9) as u64,
+            Ordering::Relaxed,
+        );
+        let changes = self.driver.guidance().path_changes();
+        let Some(plan) = self.driver.guidance().plan().copied() else {
             return;
         };
         if self.plans_reported > changes {
@@ -540,20 +541,16 @@ impl ControlLogic {
         self.watch_scene(now);
 
         if let Some(plan) = input.plan {
-            self.pending_plan = Some(plan);
+            self.driver.offer(plan);
         }
         // Held until the observation phase is over; then every new plan is offered
         // (the guidance keeps its path unless the plans find it infeasible or the
         // arm stalls, with hysteresis).
-        if self.guidance.wants_plan(t)
-            && let Some(plan) = self.pending_plan.take()
-        {
-            self.guidance.offer_plan(plan, t);
-        }
+        self.driver.hand_over(t);
 
         let scene_stale = self.scene_link == SceneLink::Stale;
         let fault_hold = input.hold_requested || scene_stale;
-        self.guidance
+        self.driver
             .set_hold(fault_hold || self.plant_link == PlantLink::Lost);
 
         let phase = match (self.plant_link, self.plant) {
@@ -571,7 +568,7 @@ impl ControlLogic {
                     if fault_hold {
                         Phase::Holding
                     } else {
-                        wire_phase(self.guidance.phase())
+                        wire_phase(self.driver.guidance().phase())
                     }
                 } else {
                     // Where the arm will be once it has applied the commands still in
@@ -583,7 +580,7 @@ impl ControlLogic {
                         now,
                         self.p.plant_timeout_ns,
                     );
-                    let g = self.guidance.tick(t, &q, self.p.dt_s);
+                    let g = self.driver.tick(t, &q, self.p.dt_s);
                     let usable = g.command.iter().all(|x| x.is_finite())
                         && g.velocity.iter().all(|x| x.is_finite());
                     let (pos, vel) = if scene_stale {

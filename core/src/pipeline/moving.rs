@@ -208,8 +208,8 @@ impl Moving {
         found
     }
 
-    /// One motion plan for `r` with `seed`: against the swept `r.shapes`, else (the arm already inside a swept obstacle) against where the
-    /// obstacles are `now` only (the constraints keep it off them), and when it is
+    /// One motion plan for `r` with `seed`: against the swept `r.shapes`, else (the
+    /// arm already inside a swept obstacle) against where the obstacles are `now` only (the constraints keep it off them), and when it is
     /// nearer to one than the margin (pressed on it by the constraints), with a
     /// margin of half its clearance, so the path can start where the arm is.
     fn attempt(

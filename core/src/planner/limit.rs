@@ -19,7 +19,8 @@ pub(super) fn evaluate(
 
 /// Evaluates the polygon `poly` (`O, A', ...`, at most [`POLYGON_CAPACITY`]
 /// vertices) limiting one path: a [`Candidate`] with its polygon's fields set (the
-/// path's own, `path`, `via`, `via_point` and `length_mm`, are the caller's). `oa_mm` is `|OA'|`, `reach_mm` is `sum l_p`;
+/// path's own, `path`, `via`, `via_point` and `length_mm`, are the caller's).
+/// `oa_mm` is `|OA'|`, `reach_mm` is `sum l_p`;
 /// `radii` (as long as `poly`, or empty: all certain) the 1-sigma radius of each
 /// vertex's predicted position, mm.
 ///
@@ -35,15 +36,11 @@ pub(super) fn evaluate_uncertain(
 ) -> Candidate {
     let n = poly.len();
     if n < 3 {
+        // No obstacle in the polygon: `EMPTY`'s polygon fields (convex, too few
+        // vertices, no perimeter, no widening), and feasible.
         return Candidate {
             polygon_len: n,
-            convexity_mm2: 0.0,
-            convex: true,
-            influence: Influence::TooFewVertices,
-            perimeter_mm: None,
-            feasibility_mm: None,
             feasible: true,
-            widening_mm: 0.0,
             ..Candidate::EMPTY
         };
     }

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use pursuit_client::reproduction::{PAPER_METHOD, synthetic};
+use pursuit_client::score::output::ScoreOutput;
 use pursuit_client::score::{scene, suite};
 use pursuit_core::scenario::Override;
 use serde_json::Value;
@@ -207,9 +208,10 @@ fn same_seed_same_scoreboard_whatever_the_jobs_and_rows_rerun_alone() {
     let args = |jobs: usize| suite::SuiteArgs {
         count: 12,
         seed: 5,
-        set: vec![],
-        json: true,
-        out: None,
+        output: ScoreOutput {
+            json: true,
+            ..Default::default()
+        },
         jobs: Some(jobs),
     };
     let a = suite::run(&args(1)).expect("suite");

@@ -27,16 +27,7 @@ pub enum Motion {
         velocity_mm_s: [f64; 2],
     },
     /// Uniform circular motion.
-    Circle {
-        /// Centre, mm.
-        centre_mm: [f64; 2],
-        /// Radius, mm.
-        radius_mm: f64,
-        /// Angular speed, rad/s (positive: counter-clockwise).
-        angular_speed_rad_s: f64,
-        /// Angle at t = 0, rad.
-        phase_rad: f64,
-    },
+    Circle(Orbit),
     /// `x(t) = sum x_k t^k`, `y(t) = sum y_k t^k` (up to 6 coefficients each).
     Polynomial {
         /// Coefficients of x, mm/s^k, lowest order first.
@@ -44,22 +35,8 @@ pub enum Motion {
         /// Coefficients of y, mm/s^k, lowest order first.
         y: Vec<f64>,
     },
-    /// Back and forth along an arc (Simulation 1): angle
-    /// `a(t) = centre_angle + amplitude sin(omega t + phase)` on a circle.
-    BackAndForth {
-        /// Centre of the arc, mm.
-        centre_mm: [f64; 2],
-        /// Radius of the arc, mm.
-        radius_mm: f64,
-        /// Mid angle of the arc, rad.
-        centre_angle_rad: f64,
-        /// Half the angular extent of the arc, rad.
-        amplitude_rad: f64,
-        /// Angular frequency of the swing, rad/s.
-        omega_rad_s: f64,
-        /// Phase, rad.
-        phase_rad: f64,
-    },
+    /// Back and forth along an arc (Simulation 1).
+    BackAndForth(Swing),
     /// Piecewise-linear path through waypoints at constant speed; stops at the last
     /// one unless `looped`.
     Waypoints {
@@ -71,6 +48,75 @@ pub enum Motion {
         #[serde(default)]
         looped: bool,
     },
+}
+
+/// Uniform circular motion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Orbit {
+    /// Centre, mm.
+    pub centre_mm: [f64; 2],
+    /// Radius, mm.
+    pub radius_mm: f64,
+    /// Angular speed, rad/s (positive: counter-clockwise).
+    pub angular_speed_rad_s: f64,
+    /// Angle at t = 0, rad.
+    pub phase_rad: f64,
+}
+
+impl Orbit {
+    fn validate(&self) -> Result<(), ModelError> {
+        finite("centre_mm", &self.centre_mm)?;
+        finite("angular_speed_rad_s", &[self.angular_speed_rad_s])?;
+        finite("phase_rad", &[self.phase_rad])?;
+        positive("radius_mm", self.radius_mm)
+    }
+
+    fn position(&self, t: f64) -> Point {
+        let a = self.phase_rad + self.angular_speed_rad_s * t;
+        p(&self.centre_mm) + self.radius_mm * Point::new(a.cos(), a.sin())
+    }
+}
+
+/// A swing back and forth along an arc (Simulation 1): the angle
+/// `a(t) = centre_angle + amplitude sin(omega t + phase)` on a circle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Swing {
+    /// Centre of the arc, mm.
+    pub centre_mm: [f64; 2],
+    /// Radius of the arc, mm.
+    pub radius_mm: f64,
+    /// Mid angle of the arc, rad.
+    pub centre_angle_rad: f64,
+    /// Half the angular extent of the arc, rad.
+    pub amplitude_rad: f64,
+    /// Angular frequency of the swing, rad/s.
+    pub omega_rad_s: f64,
+    /// Phase, rad.
+    pub phase_rad: f64,
+}
+
+impl Swing {
+    fn validate(&self) -> Result<(), ModelError> {
+        finite("centre_mm", &self.centre_mm)?;
+        finite(
+            "centre_angle_rad",
+            &[
+                self.centre_angle_rad,
+                self.amplitude_rad,
+                self.omega_rad_s,
+                self.phase_rad,
+            ],
+        )?;
+        positive("radius_mm", self.radius_mm)
+    }
+
+    fn position(&self, t: f64) -> Point {
+        let a = self.centre_angle_rad
+            + self.amplitude_rad * (self.omega_rad_s * t + self.phase_rad).sin();
+        p(&self.centre_mm) + self.radius_mm * Point::new(a.cos(), a.sin())
+    }
 }
 
 /// Why a motion or attitude model was refused (`what` names the offending field).
@@ -105,17 +151,7 @@ impl Motion {
                 finite("start_mm", start_mm)?;
                 finite("velocity_mm_s", velocity_mm_s)
             }
-            Motion::Circle {
-                centre_mm,
-                radius_mm,
-                angular_speed_rad_s,
-                phase_rad,
-            } => {
-                finite("centre_mm", centre_mm)?;
-                finite("angular_speed_rad_s", &[*angular_speed_rad_s])?;
-                finite("phase_rad", &[*phase_rad])?;
-                positive("radius_mm", *radius_mm)
-            }
+            Motion::Circle(orbit) => orbit.validate(),
             Motion::Polynomial { x, y } => {
                 for (what, c) in [("x", x), ("y", y)] {
                     if c.is_empty() || c.len() > 6 {
@@ -128,21 +164,7 @@ impl Motion {
                 }
                 Ok(())
             }
-            Motion::BackAndForth {
-                centre_mm,
-                radius_mm,
-                centre_angle_rad,
-                amplitude_rad,
-                omega_rad_s,
-                phase_rad,
-            } => {
-                finite("centre_mm", centre_mm)?;
-                finite(
-                    "centre_angle_rad",
-                    &[*centre_angle_rad, *amplitude_rad, *omega_rad_s, *phase_rad],
-                )?;
-                positive("radius_mm", *radius_mm)
-            }
+            Motion::BackAndForth(swing) => swing.validate(),
             Motion::Waypoints {
                 points_mm,
                 speed_mm_s,
@@ -170,27 +192,9 @@ impl Motion {
                 start_mm,
                 velocity_mm_s,
             } => p(start_mm) + p(velocity_mm_s) * t,
-            Motion::Circle {
-                centre_mm,
-                radius_mm,
-                angular_speed_rad_s,
-                phase_rad,
-            } => {
-                let a = phase_rad + angular_speed_rad_s * t;
-                p(centre_mm) + *radius_mm * Point::new(a.cos(), a.sin())
-            }
+            Motion::Circle(orbit) => orbit.position(t),
             Motion::Polynomial { x, y } => Point::new(poly(x, t), poly(y, t)),
-            Motion::BackAndForth {
-                centre_mm,
-                radius_mm,
-                centre_angle_rad,
-                amplitude_rad,
-                omega_rad_s,
-                phase_rad,
-            } => {
-                let a = centre_angle_rad + amplitude_rad * (omega_rad_s * t + phase_rad).sin();
-                p(centre_mm) + *radius_mm * Point::new(a.cos(), a.sin())
-            }
+            Motion::BackAndForth(swing) => swing.position(t),
             Motion::Waypoints {
                 points_mm,
                 speed_mm_s,
@@ -432,12 +436,12 @@ mod tests {
         };
         assert!((line.position(2.0) - Point::new(7.0, -6.0)).norm() < 1e-12);
         assert!((line.velocity(1.0) - Point::new(3.0, -4.0)).norm() < 1e-6);
-        let c = Motion::Circle {
+        let c = Motion::Circle(Orbit {
             centre_mm: [0.0, 0.0],
             radius_mm: 100.0,
             angular_speed_rad_s: 0.5,
             phase_rad: 0.0,
-        };
+        });
         assert!((c.position(1.0).norm() - 100.0).abs() < 1e-9);
         assert!((c.velocity(1.0).norm() - 50.0).abs() < 1e-4);
         let poly = Motion::Polynomial {
@@ -452,14 +456,14 @@ mod tests {
         };
         assert!((w.position(3.0) - Point::new(10.0, 5.0)).norm() < 1e-12);
         assert!((w.position(100.0) - Point::new(10.0, 10.0)).norm() < 1e-12);
-        let b = Motion::BackAndForth {
+        let b = Motion::BackAndForth(Swing {
             centre_mm: [0.0, 0.0],
             radius_mm: 50.0,
             centre_angle_rad: 0.0,
             amplitude_rad: 0.5,
             omega_rad_s: 2.0,
             phase_rad: 0.0,
-        };
+        });
         assert!((b.position(0.0) - Point::new(50.0, 0.0)).norm() < 1e-12);
         let a = Attitude::Sine {
             offset_rad: 2.07,
@@ -474,12 +478,12 @@ mod tests {
 
     #[test]
     fn bad_models_are_refused_naming_the_field() {
-        let bad = Motion::Circle {
+        let bad = Motion::Circle(Orbit {
             centre_mm: [0.0, 0.0],
             radius_mm: -1.0,
             angular_speed_rad_s: 1.0,
             phase_rad: 0.0,
-        };
+        });
         assert_eq!(bad.validate().map_err(|e| e.what), Err("radius_mm"));
         let nan = Motion::Line {
             start_mm: [f64::NAN, 0.0],

@@ -29,9 +29,7 @@ pub fn run(scenes: u64) -> Result<SuiteSpeed> {
     let s = suite::run(&SuiteArgs {
         count: scenes,
         seed: 1,
-        set: Vec::new(),
-        json: false,
-        out: None,
+        output: Default::default(),
         jobs: None,
     })?;
     Ok(SuiteSpeed {

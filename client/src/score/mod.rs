@@ -3,6 +3,7 @@
 //! `Guidance` + `ScenePlanner` path the daemon takes) and `pursuit suite` scores many
 //! seeded random scenes (`pursuit_core::scenegen`) on every core.
 
+pub mod output;
 pub mod scene;
 pub mod simulate;
 pub mod suite;

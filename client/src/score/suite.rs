@@ -7,7 +7,7 @@
 //! `DIR/scenes/<name>.toml` (`pursuit simulate --scenario DIR/scenes/<name>.toml`).
 
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -19,6 +19,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use serde_json::{Value, json};
 
+use super::output::ScoreOutput;
 use super::scene::{self, SceneSummary};
 use crate::plot::{Figure, Legend, Rgb, palette};
 use crate::scenarios;
@@ -26,6 +27,15 @@ use crate::scenarios;
 /// `pursuit suite` arguments.
 #[derive(Debug, Clone, Args)]
 #[command(allow_negative_numbers = true)]
+#[command(mut_arg("set", |a| a.help(
+    "Override a scenario key of every scene by its dotted path (`planner.prediction=false`); repeatable"
+)))]
+#[command(mut_arg("json", |a| a.help(
+    "Print the scoreboard as one JSON object (with every scene's row)"
+)))]
+#[command(mut_arg("out", |a| a.help(
+    "Write every scene as a scenario file, the scoreboard and an SVG overview here"
+)))]
 pub struct SuiteArgs {
     /// Number of scenes.
     #[arg(long, value_name = "N", default_value_t = 100)]
@@ -33,16 +43,9 @@ pub struct SuiteArgs {
     /// Seed of the scene distribution.
     #[arg(long, value_name = "S", default_value_t = 1)]
     pub seed: u64,
-    /// Override a scenario key of every scene by its dotted path
-    /// (`planner.prediction=false`); repeatable.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
-    /// Print the scoreboard as one JSON object (with every scene's row).
-    #[arg(long)]
-    pub json: bool,
-    /// Write every scene as a scenario file, the scoreboard and an SVG overview here.
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
+    /// `--set`, `--json` and `--out`.
+    #[command(flatten)]
+    pub output: ScoreOutput,
     /// Scenes run at once (default: one per CPU).
     #[arg(long, value_name = "J")]
     pub jobs: Option<usize>,
@@ -117,7 +120,7 @@ pub fn run(args: &SuiteArgs) -> Result<Suite> {
         Some(j) => j,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
-    let overrides = scenarios::parse_overrides(&args.set)?;
+    let overrides = scenarios::parse_overrides(&args.output.set)?;
     let d = Distribution::default();
     // A bad override fails here once, naming its key, before any scene runs.
     scene(&d, args.seed, 0, &overrides)?;
@@ -149,7 +152,7 @@ pub fn run(args: &SuiteArgs) -> Result<Suite> {
     let mut suite = Suite {
         count: args.count,
         seed: args.seed,
-        overrides: args.set.clone(),
+        overrides: args.output.set.clone(),
         rows: Vec::with_capacity(results.len()),
         excluded: ExclusionCounts::default(),
         gave_up: 0,
@@ -478,14 +481,14 @@ pub const WORST_SHOWN: usize = 10;
 /// Runs `pursuit suite`.
 pub fn execute(args: &SuiteArgs) -> Result<()> {
     let suite = run(args)?;
-    if let Some(dir) = &args.out {
+    if let Some(dir) = &args.output.out {
         suite.write(dir)?;
     }
-    if args.json {
+    if args.output.json {
         println!("{}", serde_json::to_string_pretty(&suite.to_json())?);
     } else {
         print!("{}", suite.text());
-        if let Some(dir) = &args.out {
+        if let Some(dir) = &args.output.out {
             println!(
                 "scenes, suite.json and overview.svg in {} (rerun a row: pursuit simulate --scenario {}/scenes/<name>.toml)",
                 dir.display(),

@@ -27,7 +27,7 @@ use crate::geometry::segment_point_distance;
 use crate::scenario::{
     ArmSection, ControllerSection, GraspSection, PlannerSection, Scenario, SensorSection,
 };
-use crate::scene::{Attitude, Motion, ObjectModel, ObstacleModel};
+use crate::scene::{Attitude, Motion, ObjectModel, ObstacleModel, Orbit};
 use crate::types::Point;
 
 /// The distribution of random scenes. All lengths mm, speeds mm/s, angles rad.
@@ -365,12 +365,12 @@ fn draw_object(d: &Distribution, rng: &mut ChaCha8Rng, lengths: &[f64], reach: f
                 let rho = rng.random_range(60.0..200.0_f64.min(0.5 * (r1 - r0)).max(61.0));
                 let centre = in_annulus(rng, 0.0, r1);
                 let w = speed / rho * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
-                Motion::Circle {
+                Motion::Circle(Orbit {
                     centre_mm: arr(centre),
                     radius_mm: round3(rho),
                     angular_speed_rad_s: (w * 1e6).round() / 1e6,
                     phase_rad: round3(rng.random_range(0.0..TAU)),
-                }
+                })
             }
             _ => {
                 let m = rng.random_range(3..=5);
@@ -432,12 +432,12 @@ fn draw_obstacle_motion(d: &Distribution, rng: &mut ChaCha8Rng, at: Point, ref_t
             let a_ref = rng.random_range(0.0..TAU);
             let phase = round3(a_ref - w * ref_t);
             let a_ref = phase + w * ref_t;
-            Motion::Circle {
+            Motion::Circle(Orbit {
                 centre_mm: arr(at - unit(a_ref) * rho),
                 radius_mm: round3(rho),
                 angular_speed_rad_s: w,
                 phase_rad: phase,
-            }
+            })
         }
         _ => {
             let m = rng.random_range(2..=4);

@@ -317,7 +317,8 @@ pub fn to_core_observation(v: &pursuit_interface::ValidObservation, out: &mut Co
 /// The noise-free observation of `scene` at scene time `t` under `header`: the
 /// object valid, the first [`pursuit_interface::MAX_OBSERVED_OBSTACLES`] obstacles
 /// with ids `first_id`, `first_id + 1`, ... For fake scenes (tests, examples); the
-/// real one, with noise, is sim-plant's.
+/// real one, with noise, is sim-plant's. Test support (feature `test-support`).
+#[cfg(any(test, feature = "test-support"))]
 pub fn ideal_observation(
     scene: &pursuit_core::scene::Scene,
     t: f64,

@@ -520,7 +520,9 @@ impl ControlLogic {
     }
 
     /// One control tick's decisions: offers `input.state` and `input.observation`
-    /// (if any), then [`decide`](Self::decide).
+    /// (if any), then [`decide`](Self::decide). Test support: the daemon's loop offers
+    /// each sample as it takes it.
+    #[cfg(any(test, feature = "test-support"))]
     pub fn step(&mut self, input: &TickInput<'_>) -> StepOutput {
         let mut out = StepOutput::default();
         if let Some(msg) = input.state {

@@ -64,7 +64,10 @@ const WHO_USES_WHOM: [(&str, &[&str]); 8] = [
             "pursuit-rt",
         ],
     ),
-    ("pursuit-record", &["pursuit-core", "pursuit-interface"]),
+    (
+        "pursuit-record",
+        &["pursuit-core", "pursuit-interface", "pursuit-rt"],
+    ),
     (
         "pursuit-client",
         &[

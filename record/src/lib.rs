@@ -17,7 +17,6 @@
 //! The command-line side (arguments, CPU placement, Ctrl-C, output) is in the
 //! `pursuit` client (`client/src/observe/`).
 
-pub mod clock;
 pub mod derive;
 pub mod live;
 pub mod probe;

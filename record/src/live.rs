@@ -23,8 +23,8 @@ use pursuit_interface::{
     DaemonStatus, GroundTruth, InterfaceError, JointState, Observation, ServiceNames, open_node,
     subscriber,
 };
+use pursuit_rt::clock::{monotonic_ns, unix_ns};
 
-use crate::clock::{monotonic_ns, unix_ns};
 use crate::derive::{
     Derived, ERRORS_SCHEMA_NAME, ERRORS_TOPIC, SCENE_RATE_HZ, SCENE_TOPIC, errors_schema,
 };

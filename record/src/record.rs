@@ -21,8 +21,8 @@ use pursuit_interface::{
     ControlRequest, DaemonStatus, GroundTruth, InterfaceError, JointCommand, JointState, Message,
     Observation, PlantDescription, ServiceNames, Topic, open_node,
 };
+use pursuit_rt::clock::{monotonic_ns, unix_ns};
 
-use crate::clock::{monotonic_ns, unix_ns};
 use crate::derive::{Derived, SCENE_RATE_HZ};
 use crate::schema::Wire;
 use crate::tap::Tap;

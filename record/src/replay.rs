@@ -26,8 +26,8 @@ use pursuit_interface::{
     LatestPublisher, Message, Observation, PlantDescription, ServiceNames, Topic, open_node,
     publisher,
 };
+use pursuit_rt::clock::monotonic_ns;
 
-use crate::clock::monotonic_ns;
 use crate::reader::{self, At, Item, ReadError};
 use crate::schema::{self, MESSAGE_ENCODING, SCHEMA_ENCODING};
 use crate::writer::SESSION_METADATA;

@@ -17,6 +17,14 @@ pub fn monotonic_ns() -> u64 {
     timespec_to_ns(&ts)
 }
 
+/// `CLOCK_REALTIME` now, ns since 1970: the wall clock, for what a person reads as a
+/// date (a recording's log times), never for a deadline.
+pub fn unix_ns() -> u64 {
+    // Like CLOCK_MONOTONIC, always readable; a clock set before 1970 reads as 0.
+    let ts = clock_gettime(ClockId::CLOCK_REALTIME).expect("CLOCK_REALTIME is always readable");
+    timespec_to_ns(&ts)
+}
+
 /// A `TimeSpec` as nanoseconds; negative times (never produced by `CLOCK_MONOTONIC`)
 /// become 0.
 pub fn timespec_to_ns(ts: &TimeSpec) -> u64 {

@@ -193,55 +193,16 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
     let ticks = (cfg.duration_s / cfg.dt).round() as usize;
     let obs_period = 1.0 / cfg.observation_rate_hz;
     let mut next_obs = 0.0;
-    let mut truth = [Obstacle::still(Point::zeros(), 0.0); MAX_OBSTACLES];
     let record_every = cfg.record_every.max(1);
-    let mut res = SimResult {
-        samples: Vec::with_capacity(ticks / record_every + 2),
-        grasped: false,
-        t_grasp_s: None,
-        t_1mm_s: None,
-        t_reach_s: None,
-        plan: None,
-        min_clearance_mm: f64::INFINITY,
-        min_ee_obstacle_mm: f64::INFINITY,
-        collision_ticks: 0,
-        collisions: 0,
-        predicted_paths: Vec::new(),
-        final_position_error_mm: f64::NAN,
-        final_attitude_error_rad: f64::NAN,
-        ticks: 0,
-        first_contact: None,
-        path_changes: 0,
-        blocked_s: 0.0,
-        relaxed_ticks: 0,
-    };
-    let mut last_above_1mm: Option<f64> = Some(0.0);
-    let mut in_contact = [false; MAX_OBSTACLES];
+    let mut res = SimResult::empty(ticks / record_every + 2);
+    let mut judge = Judge::new();
     for tick in 0..=ticks {
         let t = tick as f64 * cfg.dt;
         // Observations arrive at their own rate, with noise.
-        let mut new_obs = false;
-        if t + 1e-12 >= next_obs {
+        let new_obs = t + 1e-12 >= next_obs;
+        if new_obs {
             next_obs += obs_period;
-            new_obs = true;
-            let mut obs = Observation::empty(t);
-            let obj = cfg.scene.object_pose(t);
-            let dn = noise.point(cfg.noise_mm);
-            obs.object = Some(Pose::new(
-                obj.x + dn.x,
-                obj.y + dn.y,
-                obj.z + noise.gaussian(cfg.noise_rad),
-            ));
-            let n = cfg.scene.obstacles_at(t, &mut truth);
-            for j in 0..n {
-                let dn = noise.point(cfg.noise_mm);
-                obs.obstacles[j] = Obstacle {
-                    centre: truth[j].centre + dn,
-                    radius: truth[j].radius,
-                    velocity: Point::zeros(),
-                };
-            }
-            obs.count = n;
+            let obs = observe(cfg, &mut noise, t);
             driver.observe(&obs);
             if cfg.pipeline.prediction {
                 planner.observe(&obs);
@@ -263,22 +224,129 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
         }
         let out = driver.tick(t, &q, cfg.dt);
         res.relaxed_ticks += usize::from(out.relaxed);
-
+        let path = driver
+            .guidance()
+            .plan()
+            .map_or(0, |p| p.choice.path_number());
         // Evaluate the true arm before it moves.
+        let (sample, grasped_now) = judge.score(cfg, &mut res, t, q, out.phase, path);
+        let last = tick == ticks || (cfg.stop_at_grasp && grasped_now);
+        if tick % record_every == 0 || last {
+            res.samples.push(sample);
+        }
+        res.ticks = tick + 1;
+        if last {
+            res.t_1mm_s = judge.settled_below_1mm(t, cfg.dt);
+            break;
+        }
+        // The ideal arm reaches its command within the tick.
+        q = out.command;
+    }
+    let guidance = driver.guidance();
+    res.plan = guidance.plan().copied();
+    res.path_changes = guidance.path_changes();
+    res.blocked_s = guidance.blocked_s();
+    Ok(res)
+}
+
+/// The observation at `t`: the object and every obstacle with seeded noise on their
+/// positions (the object's attitude too); obstacles carry no velocity, as a camera's
+/// would not.
+fn observe(cfg: &SimConfig, noise: &mut Noise, t: f64) -> Observation {
+    let mut obs = Observation::empty(t);
+    let obj = cfg.scene.object_pose(t);
+    let dn = noise.point(cfg.noise_mm);
+    obs.object = Some(Pose::new(
+        obj.x + dn.x,
+        obj.y + dn.y,
+        obj.z + noise.gaussian(cfg.noise_rad),
+    ));
+    let mut truth = [Obstacle::still(Point::zeros(), 0.0); MAX_OBSTACLES];
+    let n = cfg.scene.obstacles_at(t, &mut truth);
+    for j in 0..n {
+        let dn = noise.point(cfg.noise_mm);
+        obs.obstacles[j] = Obstacle {
+            centre: truth[j].centre + dn,
+            radius: truth[j].radius,
+            velocity: Point::zeros(),
+        };
+    }
+    obs.count = n;
+    obs
+}
+
+impl SimResult {
+    /// A result before the first tick, with room for `samples` samples.
+    fn empty(samples: usize) -> Self {
+        SimResult {
+            samples: Vec::with_capacity(samples),
+            grasped: false,
+            t_grasp_s: None,
+            t_1mm_s: None,
+            t_reach_s: None,
+            plan: None,
+            min_clearance_mm: f64::INFINITY,
+            min_ee_obstacle_mm: f64::INFINITY,
+            collision_ticks: 0,
+            collisions: 0,
+            predicted_paths: Vec::new(),
+            final_position_error_mm: f64::NAN,
+            final_attitude_error_rad: f64::NAN,
+            ticks: 0,
+            first_contact: None,
+            path_changes: 0,
+            blocked_s: 0.0,
+            relaxed_ticks: 0,
+        }
+    }
+}
+
+/// The truth's verdict, tick by tick: the true arm against the true object and
+/// obstacles, accumulated into the [`SimResult`].
+struct Judge {
+    /// Whether each obstacle touches the arm (a contact counts once until it ends).
+    in_contact: [bool; MAX_OBSTACLES],
+    /// The last time the position error was 1 mm or more (`Some(0)` at the start).
+    last_above_1mm: Option<f64>,
+    /// The obstacles now.
+    truth: [Obstacle; MAX_OBSTACLES],
+}
+
+impl Judge {
+    fn new() -> Self {
+        Judge {
+            in_contact: [false; MAX_OBSTACLES],
+            last_above_1mm: Some(0.0),
+            truth: [Obstacle::still(Point::zeros(), 0.0); MAX_OBSTACLES],
+        }
+    }
+
+    /// Scores the true arm at joint angles `q` at `t`: errors, clearance, contacts,
+    /// grasp, into `res`; returns the tick's sample and whether it grasps now.
+    fn score(
+        &mut self,
+        cfg: &SimConfig,
+        res: &mut SimResult,
+        t: f64,
+        q: Joints,
+        phase: Phase,
+        path: usize,
+    ) -> (Sample, bool) {
         let frames = cfg.true_arm.frames(&q);
         let ee = frames.pose();
         let obj = cfg.scene.object_pose(t);
-        let n = cfg.scene.obstacles_at(t, &mut truth);
+        let n = cfg.scene.obstacles_at(t, &mut self.truth);
+        let truth = &self.truth[..n];
         let pos_err = (obj.xy() - ee.xy()).norm();
         let att_err = wrap_angle(obj.z - ee.z).abs();
-        let (cl, link, obstacle) = nearest_pair(&frames, &truth[..n]);
-        if cl <= 0.0 || in_contact[..n].iter().any(|c| *c) {
-            for (j, o) in truth[..n].iter().enumerate() {
+        let (cl, link, obstacle) = nearest_pair(&frames, truth);
+        if cl <= 0.0 || self.in_contact[..n].iter().any(|c| *c) {
+            for (j, o) in truth.iter().enumerate() {
                 let touching = (1..=frames.links()).any(|k| link_clearance(&frames, k, o) <= 0.0);
-                if touching && !in_contact[j] {
+                if touching && !self.in_contact[j] {
                     res.collisions += 1;
                 }
-                in_contact[j] = touching;
+                self.in_contact[j] = touching;
             }
         }
         match &mut res.first_contact {
@@ -301,7 +369,7 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
             }
             _ => {}
         }
-        let ee_ob = truth[..n]
+        let ee_ob = truth
             .iter()
             .map(|o| (o.centre - ee.xy()).norm())
             .fold(f64::INFINITY, f64::min);
@@ -311,7 +379,7 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
             res.collision_ticks += 1;
         }
         if pos_err >= 1.0 {
-            last_above_1mm = Some(t);
+            self.last_above_1mm = Some(t);
         }
         let grasp = &cfg.pipeline.grasp;
         if pos_err < grasp.position_mm && res.t_reach_s.is_none() {
@@ -322,6 +390,8 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
             res.grasped = true;
             res.t_grasp_s = Some(t);
         }
+        res.final_position_error_mm = pos_err;
+        res.final_attitude_error_rad = att_err;
         let sample = Sample {
             t,
             q,
@@ -331,35 +401,21 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
             attitude_error_rad: att_err,
             clearance_mm: cl,
             ee_obstacle_mm: ee_ob,
-            phase: out.phase,
-            path: driver
-                .guidance()
-                .plan()
-                .map_or(0, |p| p.choice.path_number()),
+            phase,
+            path,
             collisions: res.collisions,
             grasped: res.grasped,
         };
-        let last = tick == ticks || (cfg.stop_at_grasp && grasped_now);
-        if tick % record_every == 0 || last {
-            res.samples.push(sample);
-        }
-        res.final_position_error_mm = pos_err;
-        res.final_attitude_error_rad = att_err;
-        res.ticks = tick + 1;
-        if last {
-            res.t_1mm_s = match last_above_1mm {
-                Some(ta) if ta >= t => None,
-                Some(ta) => Some(ta + cfg.dt),
-                None => Some(0.0),
-            };
-            break;
-        }
-        // The ideal arm reaches its command within the tick.
-        q = out.command;
+        (sample, grasped_now)
     }
-    let guidance = driver.guidance();
-    res.plan = guidance.plan().copied();
-    res.path_changes = guidance.path_changes();
-    res.blocked_s = guidance.blocked_s();
-    Ok(res)
+
+    /// When the position error fell below 1 mm for good, if it had by `t` (the last
+    /// tick, step `dt`).
+    fn settled_below_1mm(&self, t: f64, dt: f64) -> Option<f64> {
+        match self.last_above_1mm {
+            Some(ta) if ta >= t => None,
+            Some(ta) => Some(ta + dt),
+            None => Some(0.0),
+        }
+    }
 }

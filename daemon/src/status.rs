@@ -106,12 +106,15 @@ pub fn fill_status(
     status.set_last_error(last_error);
 }
 
-/// What makes a status message due at once when it changes.
+/// What makes a status message due at once when it changes. The phase and the
+/// connection flags are read with `Acquire`, pairing with the control thread's
+/// `Release` stores: the event that explains a change (pushed before it) is then
+/// in the event ring when the status thread drains it next.
 fn change_key(shared: &Shared) -> (u32, u32, u64, u64, u32, u64, bool) {
     let rl = Ordering::Relaxed;
     (
-        shared.phase.load(rl),
-        shared.connection_flags.load(rl),
+        shared.phase.load(Ordering::Acquire),
+        shared.connection_flags.load(Ordering::Acquire),
         shared.plant_losses.load(rl),
         shared.scene_losses.load(rl),
         shared.path.load(rl),
@@ -265,7 +268,6 @@ pub fn run_status_thread(mut s: StatusSetup) -> Result<StatsCollector, DaemonErr
     let mut stop_seen: Option<Instant> = None;
 
     loop {
-        state.log_events(&mut s.events);
         state.log_rt_once(&s.shared);
         let now = monotonic_ns();
         if let Ok(Some(r)) = control_sub.latest() {
@@ -280,7 +282,12 @@ pub fn run_status_thread(mut s: StatusSetup) -> Result<StatsCollector, DaemonErr
             losses = now_losses;
             cleanup_dead_nodes(&node, "peer lost");
         }
+        // What changed first, then the events: an event is pushed before the change
+        // it explains, so a status published for a change carries its reason as
+        // the last error (a plant-lost status once went out with none: the event
+        // came in between the drain and the look at the phase).
         let key = change_key(&s.shared);
+        state.log_events(&mut s.events);
         s.collector.drain();
         let due = Instant::now() >= next_status;
         if due {

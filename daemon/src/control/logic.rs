@@ -629,7 +629,8 @@ impl ControlLogic {
                 },
             );
             self.phase = phase;
-            self.shared.phase.store(phase as u32, Ordering::Relaxed);
+            // Release: the event above is in the ring before the change is seen.
+            self.shared.phase.store(phase as u32, Ordering::Release);
             self.shared
                 .phase_transitions
                 .fetch_add(1, Ordering::Relaxed);
@@ -651,7 +652,8 @@ impl ControlLogic {
         if fault_hold {
             out.flags |= TICK_HOLD;
         }
-        self.shared.connection_flags.store(conn, Ordering::Relaxed);
+        // Release: the events of this tick are in the ring before the flags are seen.
+        self.shared.connection_flags.store(conn, Ordering::Release);
         out
     }
 

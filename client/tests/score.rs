@@ -212,6 +212,7 @@ fn same_seed_same_scoreboard_whatever_the_jobs_and_rows_rerun_alone() {
             json: true,
             ..Default::default()
         },
+        distribution: None,
         jobs: Some(jobs),
     };
     let a = suite::run(&args(1)).expect("suite");
@@ -264,4 +265,99 @@ fn same_seed_same_scoreboard_whatever_the_jobs_and_rows_rerun_alone() {
         assert_eq!(again[k], row[k], "{k}");
     }
     std::fs::remove_dir_all(&d).expect("cleanup");
+}
+
+#[test]
+fn a_distribution_file_shapes_the_scenes_is_written_back_and_bad_ones_are_refused() {
+    let dir = temp_dir("distribution");
+    let file = dir.join("four_joints.toml");
+    std::fs::write(
+        &file,
+        "joint_counts = [4]\nobstacle_count = [3, 3]\nobstacle_speed_mm_s = [30, 40]\n",
+    )
+    .expect("write");
+    let out = dir.join("suite");
+    let text = ok(&pursuit(&[
+        "suite",
+        "--count",
+        "4",
+        "--jobs",
+        "2",
+        "--json",
+        "--distribution",
+        file.to_str().expect("utf-8"),
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]));
+    let j: Value = serde_json::from_str(&text).expect("json");
+    let rows = j["scenes"].as_array().expect("rows");
+    assert_eq!(rows.len(), 4);
+    for r in rows {
+        assert_eq!(r["joints"], 4, "{r}");
+        assert_eq!(r["obstacles"], 3, "{r}");
+    }
+    assert_eq!(
+        j["distribution"]["obstacle_count"],
+        serde_json::json!([3, 3])
+    );
+    let changed: Vec<&str> = j["distribution_changed"]
+        .as_array()
+        .expect("changed")
+        .iter()
+        .map(|v| v.as_str().expect("str"))
+        .collect();
+    assert_eq!(changed.len(), 3, "{changed:?}");
+    assert!(changed.iter().any(|c| c.starts_with("joint_counts")));
+    // The written distribution reads back to the same scoreboard.
+    let again = ok(&pursuit(&[
+        "suite",
+        "--count",
+        "4",
+        "--jobs",
+        "1",
+        "--json",
+        "--distribution",
+        out.join("distribution.toml").to_str().expect("utf-8"),
+    ]));
+    let again: Value = serde_json::from_str(&again).expect("json");
+    assert_eq!(
+        strip_timing(j.clone())["scenes"],
+        strip_timing(again)["scenes"]
+    );
+    // Without the file the scenes are the default distribution's.
+    let default: Value = serde_json::from_str(&ok(&pursuit(&[
+        "suite", "--count", "4", "--jobs", "2", "--json",
+    ])))
+    .expect("json");
+    assert_ne!(strip_timing(default)["scenes"], strip_timing(j)["scenes"]);
+
+    for (body, names) in [
+        ("obstacle_count = [3, 1]\n", "`obstacle_count`: is [3, 1]"),
+        ("obstacle_count = [1, 40]\n", "<= 32"),
+        ("joint_counts = [4, 13]\n", "`joint_counts`: has 13"),
+        ("obstacle_cnt = [1, 2]\n", "unknown field `obstacle_cnt`"),
+        ("reach_mm = [900, 800]\n", "`reach_mm`"),
+        ("joint_limit_rad = 1.0\n", "`start_base_rad`"),
+        ("reach_mm = 800\n", "reach_mm"),
+    ] {
+        let bad = dir.join("bad.toml");
+        std::fs::write(&bad, body).expect("write");
+        let e = refused(&pursuit(&[
+            "suite",
+            "--count",
+            "2",
+            "--distribution",
+            bad.to_str().expect("utf-8"),
+        ]));
+        assert!(e.contains(names) && e.contains("bad.toml"), "{body}: {e}");
+    }
+    let e = refused(&pursuit(&[
+        "suite",
+        "--distribution",
+        "/nonexistent/d.toml",
+    ]));
+    assert!(
+        e.contains("cannot read distribution file /nonexistent/d.toml"),
+        "{e}"
+    );
 }

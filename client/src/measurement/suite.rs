@@ -30,6 +30,7 @@ pub fn run(scenes: u64) -> Result<SuiteSpeed> {
         count: scenes,
         seed: 1,
         output: Default::default(),
+        distribution: None,
         jobs: None,
     })?;
     Ok(SuiteSpeed {

@@ -7,7 +7,7 @@
 //! `DIR/scenes/<name>.toml` (`pursuit simulate --scenario DIR/scenes/<name>.toml`).
 
 use std::io::IsTerminal;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -34,7 +34,7 @@ use crate::scenarios;
     "Print the scoreboard as one JSON object (with every scene's row)"
 )))]
 #[command(mut_arg("out", |a| a.help(
-    "Write every scene as a scenario file, the scoreboard and an SVG overview here"
+    "Write every scene as a scenario file, the scoreboard, the distribution and an SVG overview here"
 )))]
 pub struct SuiteArgs {
     /// Number of scenes.
@@ -46,6 +46,11 @@ pub struct SuiteArgs {
     /// `--set`, `--json` and `--out`.
     #[command(flatten)]
     pub output: ScoreOutput,
+    /// Draw the scenes from this distribution file (TOML: any of the keys of the
+    /// default distribution, config/scenarios/README.md "Random scenes"; the rest
+    /// default).
+    #[arg(long, value_name = "FILE")]
+    pub distribution: Option<PathBuf>,
     /// Scenes run at once (default: one per CPU).
     #[arg(long, value_name = "J")]
     pub jobs: Option<usize>,
@@ -77,6 +82,10 @@ pub struct Suite {
     pub seed: u64,
     /// The `--set` arguments.
     pub overrides: Vec<String>,
+    /// The distribution drawn from.
+    pub distribution: Distribution,
+    /// The file it was read from (`None`: the default).
+    pub distribution_file: Option<PathBuf>,
     /// Rows in scene order.
     pub rows: Vec<Row>,
     /// Excluded draws by reason, over all scenes.
@@ -100,6 +109,10 @@ pub fn scene(
 ) -> Result<(Scenario, ExclusionCounts, bool)> {
     let g = scenegen::generate(d, seed, index);
     let s = if overrides.is_empty() {
+        // A distribution from a file can draw what no scenario file may hold.
+        g.scenario
+            .validate()
+            .with_context(|| format!("scene {} ({})", index, g.scenario.name))?;
         g.scenario
     } else {
         Scenario::from_toml_with(&g.scenario.to_toml(), overrides)
@@ -121,7 +134,10 @@ pub fn run(args: &SuiteArgs) -> Result<Suite> {
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
     let overrides = scenarios::parse_overrides(&args.output.set)?;
-    let d = Distribution::default();
+    let d = match &args.distribution {
+        Some(path) => load_distribution(path)?,
+        None => Distribution::default(),
+    };
     // A bad override fails here once, naming its key, before any scene runs.
     scene(&d, args.seed, 0, &overrides)?;
     let pool = rayon::ThreadPoolBuilder::new()
@@ -153,6 +169,8 @@ pub fn run(args: &SuiteArgs) -> Result<Suite> {
         count: args.count,
         seed: args.seed,
         overrides: args.output.set.clone(),
+        distribution: d,
+        distribution_file: args.distribution.clone(),
         rows: Vec::with_capacity(results.len()),
         excluded: ExclusionCounts::default(),
         gave_up: 0,
@@ -168,6 +186,32 @@ pub fn run(args: &SuiteArgs) -> Result<Suite> {
         suite.gave_up += usize::from(gave_up);
     }
     Ok(suite)
+}
+
+/// Reads a distribution file: TOML, any subset of [`Distribution`]'s keys (the rest
+/// default), every key checked.
+pub fn load_distribution(path: &Path) -> Result<Distribution> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read distribution file {}", path.display()))?;
+    let d: Distribution =
+        toml::from_str(&text).with_context(|| format!("distribution file {}", path.display()))?;
+    d.validate()
+        .with_context(|| format!("distribution file {}", path.display()))?;
+    Ok(d)
+}
+
+/// The keys of `d` that differ from the default distribution, as `key = value`.
+pub fn changed_keys(d: &Distribution) -> Vec<String> {
+    let table = |d: &Distribution| match toml::Value::try_from(d) {
+        Ok(toml::Value::Table(t)) => t,
+        _ => toml::map::Map::new(),
+    };
+    let default = table(&Distribution::default());
+    table(d)
+        .into_iter()
+        .filter(|(k, v)| default.get(k) != Some(v))
+        .map(|(k, v)| format!("{k} = {v}"))
+        .collect()
 }
 
 fn progress_bar(n: u64) -> ProgressBar {
@@ -277,6 +321,9 @@ impl Suite {
             "count": self.count,
             "seed": self.seed,
             "overrides": self.overrides,
+            "distribution_file": self.distribution_file.as_ref().map(|p| p.display().to_string()),
+            "distribution_changed": changed_keys(&self.distribution),
+            "distribution": self.distribution,
             "grasped": self.grasped(),
             "with_contact": self.with_contact(),
             "grasped_without_contact": self.grasped_without_contact(),
@@ -314,6 +361,21 @@ impl Suite {
             self.jobs,
             n as f64 / self.elapsed_s.max(1e-9)
         );
+        o += &match &self.distribution_file {
+            None => "distribution: the default\n".to_string(),
+            Some(p) => {
+                let changed = changed_keys(&self.distribution);
+                format!(
+                    "distribution: {} ({})\n",
+                    p.display(),
+                    if changed.is_empty() {
+                        "the default's values".to_string()
+                    } else {
+                        changed.join(", ")
+                    }
+                )
+            }
+        };
         let (g, w, gw) = (
             self.grasped(),
             self.with_contact(),
@@ -391,8 +453,8 @@ impl Suite {
         o
     }
 
-    /// Writes `scenes/<name>.toml` for every scene, `suite.json` and `overview.svg`
-    /// into `dir`.
+    /// Writes `scenes/<name>.toml` for every scene, `suite.json`, `distribution.toml`
+    /// and `overview.svg` into `dir`.
     pub fn write(&self, dir: &Path) -> Result<()> {
         let scenes = dir.join("scenes");
         std::fs::create_dir_all(&scenes)
@@ -410,6 +472,19 @@ impl Suite {
         let p = dir.join("suite.json");
         std::fs::write(&p, serde_json::to_string_pretty(&self.to_json())? + "\n")
             .with_context(|| format!("cannot write {}", p.display()))?;
+        let p = dir.join("distribution.toml");
+        let text = format!(
+            "# The distribution of this suite. Rerun: pursuit suite --distribution {} --count {} --seed {}{}\n{}",
+            p.display(),
+            self.count,
+            self.seed,
+            self.overrides
+                .iter()
+                .map(|o| format!(" --set {o}"))
+                .collect::<String>(),
+            toml::to_string(&self.distribution).context("distribution as TOML")?
+        );
+        std::fs::write(&p, text).with_context(|| format!("cannot write {}", p.display()))?;
         self.overview(&dir.join("overview.svg"))?;
         Ok(())
     }
@@ -490,7 +565,7 @@ pub fn execute(args: &SuiteArgs) -> Result<()> {
         print!("{}", suite.text());
         if let Some(dir) = &args.output.out {
             println!(
-                "scenes, suite.json and overview.svg in {} (rerun a row: pursuit simulate --scenario {}/scenes/<name>.toml)",
+                "scenes, suite.json, distribution.toml and overview.svg in {} (rerun a row: pursuit simulate --scenario {}/scenes/<name>.toml)",
                 dir.display(),
                 dir.display()
             );

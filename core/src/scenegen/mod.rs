@@ -30,83 +30,8 @@ use crate::scenario::{
 use crate::scene::{Attitude, Motion, ObjectModel, ObstacleModel, Orbit};
 use crate::types::Point;
 
-/// The distribution of random scenes. All lengths mm, speeds mm/s, angles rad.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Distribution {
-    /// Joint counts, one drawn uniformly. Typical: 4, 6, 8.
-    pub joint_counts: Vec<usize>,
-    /// Total reach (sum of the link lengths), uniform in `[min, max]`, mm. Typical: 700 to 1000.
-    pub reach_mm: (f64, f64),
-    /// Each link's share of the reach varies by up to this fraction around an equal
-    /// share (then normalised), dimensionless. Typical: 0.3.
-    pub link_spread: f64,
-    /// Symmetric joint limit, rad (the scenario's `joint_min_rad = -x`, `joint_max_rad = x`). Typical: 2.9.
-    pub joint_limit_rad: f64,
-    /// Joint speed limit, rad/s. Typical: 2.
-    pub max_velocity_rad_s: f64,
-    /// Start pose: the base joint uniform in `[-x, x]`, rad. Typical: 2.9 (the limit).
-    pub start_base_rad: f64,
-    /// Start pose: every other joint uniform in `[-x, x]`, rad. Typical: 1.2.
-    pub start_joint_rad: f64,
-    /// Run length, s. Typical: 20.
-    pub duration_s: f64,
-    /// The object's speed along its path, uniform in `[min, max]`, mm/s. Typical: 5 to 25.
-    pub object_speed_mm_s: (f64, f64),
-    /// The object stays, for the whole scene, between these fractions of the reach
-    /// from the base, dimensionless. Typical: 0.3 to 0.85.
-    pub object_annulus: (f64, f64),
-    /// The object's attitude is the bearing of its path's midpoint from the base
-    /// plus a uniform offset in `[-x, x]`, rad. Typical: 0.8.
-    pub attitude_spread_rad: f64,
-    /// The wrist must stay within this fraction of the other links' reach, dimensionless. Typical: 0.95.
-    pub wrist_reach_fraction: f64,
-    /// Number of obstacles, uniform in `[min, max]`. Typical: 1 to 8.
-    pub obstacle_count: (usize, usize),
-    /// Obstacle radius, uniform in `[min, max]`, mm. Typical: 10 to 40.
-    pub obstacle_radius_mm: (f64, f64),
-    /// Speed of a moving obstacle, uniform in `[min, max]`, mm/s. Typical: 2 to 20.
-    pub obstacle_speed_mm_s: (f64, f64),
-    /// Fraction of the obstacles placed "in the way": at [`Self::in_the_way_at_s`]
-    /// near the straight line from the end-effector's start to the object. The
-    /// rest are placed uniformly over the disc of 1.1 times the reach. Typical: 0.5.
-    pub in_the_way_fraction: f64,
-    /// When an "in the way" obstacle is on that line, s. Typical: 6 (the end of the
-    /// default observation phase).
-    pub in_the_way_at_s: f64,
-    /// How far to either side of that line an "in the way" obstacle may be, mm. Typical: 120.
-    pub in_the_way_offset_mm: f64,
-    /// An obstacle whose surface comes this close to the base is excluded, mm. Typical: 10.
-    pub base_margin_mm: f64,
-    /// Draws of one scene before giving up (then the last draw is kept and marked). Typical: 10000.
-    pub max_draws: usize,
-}
-
-impl Default for Distribution {
-    fn default() -> Self {
-        Self {
-            joint_counts: vec![4, 6, 8],
-            reach_mm: (700.0, 1000.0),
-            link_spread: 0.3,
-            joint_limit_rad: 2.9,
-            max_velocity_rad_s: 2.0,
-            start_base_rad: 2.9,
-            start_joint_rad: 1.2,
-            duration_s: 20.0,
-            object_speed_mm_s: (5.0, 25.0),
-            object_annulus: (0.3, 0.85),
-            attitude_spread_rad: 0.8,
-            wrist_reach_fraction: 0.95,
-            obstacle_count: (1, 8),
-            obstacle_radius_mm: (10.0, 40.0),
-            obstacle_speed_mm_s: (2.0, 20.0),
-            in_the_way_fraction: 0.5,
-            in_the_way_at_s: 6.0,
-            in_the_way_offset_mm: 120.0,
-            base_margin_mm: 10.0,
-            max_draws: 10_000,
-        }
-    }
-}
+mod distribution;
+pub use distribution::{Distribution, DistributionError};
 
 /// Why a draw was excluded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

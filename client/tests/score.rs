@@ -292,7 +292,8 @@ fn a_distribution_file_shapes_the_scenes_is_written_back_and_bad_ones_are_refuse
     let j: Value = serde_json::from_str(&text).expect("json");
     let rows = j["scenes"].as_array().expect("rows");
     assert_eq!(rows.len(), 4);
-    for r in rows {
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r["scenario"], format!("suite-four_joints-1-{i:04}"), "{r}");
         assert_eq!(r["joints"], 4, "{r}");
         assert_eq!(r["obstacles"], 3, "{r}");
     }
@@ -320,16 +321,28 @@ fn a_distribution_file_shapes_the_scenes_is_written_back_and_bad_ones_are_refuse
         out.join("distribution.toml").to_str().expect("utf-8"),
     ]));
     let again: Value = serde_json::from_str(&again).expect("json");
-    assert_eq!(
-        strip_timing(j.clone())["scenes"],
-        strip_timing(again)["scenes"]
-    );
+    let rows_again = again["scenes"].as_array().expect("rows");
+    assert_eq!(rows_again.len(), rows.len());
+    for (a, b) in rows.iter().zip(rows_again) {
+        // The same scene under the written file's name.
+        let unnamed = |r: &Value| {
+            let mut r = r.clone();
+            r["scenario"] = Value::Null;
+            r
+        };
+        assert_eq!(unnamed(a), unnamed(b));
+        let name = b["scenario"].as_str().expect("name");
+        assert!(name.starts_with("suite-distribution-1-"), "{name}");
+    }
     // Without the file the scenes are the default distribution's.
     let default: Value = serde_json::from_str(&ok(&pursuit(&[
         "suite", "--count", "4", "--jobs", "2", "--json",
     ])))
     .expect("json");
-    assert_ne!(strip_timing(default)["scenes"], strip_timing(j)["scenes"]);
+    assert_ne!(
+        strip_timing(default)["scenes"],
+        strip_timing(j.clone())["scenes"]
+    );
 
     for (body, names) in [
         ("obstacle_count = [3, 1]\n", "`obstacle_count`: is [3, 1]"),
@@ -360,4 +373,24 @@ fn a_distribution_file_shapes_the_scenes_is_written_back_and_bad_ones_are_refuse
         e.contains("cannot read distribution file /nonexistent/d.toml"),
         "{e}"
     );
+}
+
+#[test]
+fn the_shipped_distributions_load_and_each_differs_from_the_default() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/distributions");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).expect("config/distributions") {
+        let p = e.expect("entry").path();
+        if p.extension().and_then(|x| x.to_str()) != Some("toml") {
+            continue;
+        }
+        let d = suite::load_distribution(&p).unwrap_or_else(|e| panic!("{}: {e:#}", p.display()));
+        assert!(
+            !suite::changed_keys(&d).is_empty(),
+            "{} is the default distribution",
+            p.display()
+        );
+        n += 1;
+    }
+    assert!(n >= 4, "{n} distribution files in {}", dir.display());
 }

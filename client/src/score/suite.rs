@@ -138,6 +138,11 @@ pub fn run(args: &SuiteArgs) -> Result<Suite> {
         Some(path) => load_distribution(path)?,
         None => Distribution::default(),
     };
+    // Scenes of a distribution file are named after it: suite-<file stem>-<seed>-<i>.
+    let named = args
+        .distribution
+        .as_deref()
+        .map(|p| (distribution_label(p), p.display().to_string()));
     // A bad override fails here once, naming its key, before any scene runs.
     scene(&d, args.seed, 0, &overrides)?;
     let pool = rayon::ThreadPoolBuilder::new()
@@ -150,7 +155,12 @@ pub fn run(args: &SuiteArgs) -> Result<Suite> {
         (0..args.count)
             .into_par_iter()
             .map(|i| {
-                let (s, excluded, gave_up) = scene(&d, args.seed, i, &overrides)?;
+                let (mut s, excluded, gave_up) = scene(&d, args.seed, i, &overrides)?;
+                if let Some((label, file)) = &named {
+                    // Not the default distribution's scene of the same number.
+                    s.name = format!("suite-{label}-{}-{i:04}", args.seed);
+                    s.description = format!("{} from distribution {file}", s.description);
+                }
                 let r = scene::run(&s)?;
                 let row = Row {
                     index: i,
@@ -198,6 +208,30 @@ pub fn load_distribution(path: &Path) -> Result<Distribution> {
     d.validate()
         .with_context(|| format!("distribution file {}", path.display()))?;
     Ok(d)
+}
+
+/// A scene-name label from a distribution file's name: its stem, with anything but
+/// letters, digits, `-` and `_` made `_`.
+pub fn distribution_label(path: &Path) -> String {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let label: String = stem
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if label.is_empty() {
+        "distribution".into()
+    } else {
+        label
+    }
 }
 
 /// The keys of `d` that differ from the default distribution, as `key = value`.

@@ -45,7 +45,8 @@ fn run_agrees_with_simulate_on_generated_scenes() {
         if compared == SCENES {
             break;
         }
-        let (s, _, _) = suite::scene(&d, 1, i, &no_motion).expect("scene");
+        let (s, _, _) =
+            suite::scene(&d, &suite::Source::default(), 1, i, &no_motion).expect("scene");
         let offline = scene::summary(&scene::run(&s).expect("simulate"));
         let Some(t_sim) = offline.t_grasp_s.filter(|t| *t < s.duration_s - 3.0) else {
             continue;

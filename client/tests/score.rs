@@ -394,3 +394,33 @@ fn the_shipped_distributions_load_and_each_differs_from_the_default() {
     }
     assert!(n >= 4, "{n} distribution files in {}", dir.display());
 }
+
+/// Until 2026-12-24 a scene of a distribution file was renamed only after it had
+/// been built, so a bad `--set` refused with `--distribution` named the default
+/// distribution's scene (`suite-1-0000`), not the one the suite would run.
+#[test]
+fn a_bad_override_names_the_scene_of_the_distribution_file() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/distributions/crowded.toml");
+    let d = suite::load_distribution(&file).expect("crowded loads");
+    let source = suite::Source::of(Some(&file));
+    let bad = [Override::parse("controller.constrained.stop_distance_mm=-1").expect("parses")];
+    let e = format!(
+        "{:#}",
+        suite::scene(&d, &source, 1, 0, &bad).expect_err("refused")
+    );
+    assert!(
+        e.contains("suite-crowded-1-0000") && e.contains("stop_distance_mm"),
+        "{e}"
+    );
+    // Good overrides keep the name; the default distribution keeps its own names.
+    let (s, _, _) = suite::scene(&d, &source, 1, 3, &[]).expect("scene");
+    assert_eq!(s.name, "suite-crowded-1-0003");
+    assert!(
+        s.description.contains("from distribution"),
+        "{}",
+        s.description
+    );
+    let (s, _, _) =
+        suite::scene(&Default::default(), &suite::Source::default(), 1, 3, &[]).expect("scene");
+    assert_eq!(s.name, "suite-1-0003");
+}

@@ -100,14 +100,39 @@ pub struct Suite {
     pub jobs: usize,
 }
 
-/// Scene `index` of `seed` with `overrides` applied, validated like a file.
+/// Where a suite's scenes come from: the default distribution, or a file (its
+/// scene-name label, [`distribution_label`], and its path as given).
+#[derive(Debug, Clone, Default)]
+pub struct Source {
+    /// `(label, path)` of the distribution file; `None`: the default distribution.
+    pub file: Option<(String, String)>,
+}
+
+impl Source {
+    /// The source of `--distribution` (`None`: the default).
+    pub fn of(path: Option<&Path>) -> Self {
+        Self {
+            file: path.map(|p| (distribution_label(p), p.display().to_string())),
+        }
+    }
+}
+
+/// Scene `index` of `seed` drawn from `d`, named for its `source`, with `overrides`
+/// applied, validated like a file. Scenes of a distribution file are named
+/// `suite-<file stem>-<seed>-<i>`, not like the default distribution's scene of the
+/// same number, in the scene and in any error about it.
 pub fn scene(
     d: &Distribution,
+    source: &Source,
     seed: u64,
     index: u64,
     overrides: &[Override],
 ) -> Result<(Scenario, ExclusionCounts, bool)> {
-    let g = scenegen::generate(d, seed, index);
+    let mut g = scenegen::generate(d, seed, index);
+    if let Some((label, file)) = &source.file {
+        g.scenario.name = format!("suite-{label}-{seed}-{index:04}");
+        g.scenario.description = format!("{} from distribution {file}", g.scenario.description);
+    }
     let s = if overrides.is_empty() {
         // A distribution from a file can draw what no scenario file may hold.
         g.scenario
@@ -138,13 +163,10 @@ pub fn run(args: &SuiteArgs) -> Result<Suite> {
         Some(path) => load_distribution(path)?,
         None => Distribution::default(),
     };
-    // Scenes of a distribution file are named after it: suite-<file stem>-<seed>-<i>.
-    let named = args
-        .distribution
-        .as_deref()
-        .map(|p| (distribution_label(p), p.display().to_string()));
-    // A bad override fails here once, naming its key, before any scene runs.
-    scene(&d, args.seed, 0, &overrides)?;
+    let source = Source::of(args.distribution.as_deref());
+    // A bad override fails here once, naming its key and the scene, before any
+    // scene runs.
+    scene(&d, &source, args.seed, 0, &overrides)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
@@ -155,12 +177,7 @@ pub fn run(args: &SuiteArgs) -> Result<Suite> {
         (0..args.count)
             .into_par_iter()
             .map(|i| {
-                let (mut s, excluded, gave_up) = scene(&d, args.seed, i, &overrides)?;
-                if let Some((label, file)) = &named {
-                    // Not the default distribution's scene of the same number.
-                    s.name = format!("suite-{label}-{}-{i:04}", args.seed);
-                    s.description = format!("{} from distribution {file}", s.description);
-                }
+                let (s, excluded, gave_up) = scene(&d, &source, args.seed, i, &overrides)?;
                 let r = scene::run(&s)?;
                 let row = Row {
                     index: i,

@@ -114,6 +114,18 @@ fn within(key: &'static str, x: f64, lo: f64, hi: f64) -> Result<(), Distributio
     }
 }
 
+/// `x` finite and within `(lo, hi]`.
+fn above_within(key: &'static str, x: f64, lo: f64, hi: f64) -> Result<(), DistributionError> {
+    if x.is_finite() && x > lo && x <= hi {
+        Ok(())
+    } else {
+        refuse(
+            key,
+            format!("is {x}, must be finite, above {lo} and at most {hi}"),
+        )
+    }
+}
+
 /// `x` finite and > 0.
 fn positive(key: &'static str, x: f64) -> Result<(), DistributionError> {
     if x.is_finite() && x > 0.0 {
@@ -154,13 +166,12 @@ impl Distribution {
         }
         range("reach_mm", self.reach_mm)?;
         within("link_spread", self.link_spread, 0.0, 0.9)?;
-        within(
+        above_within(
             "joint_limit_rad",
             self.joint_limit_rad,
             0.0,
             std::f64::consts::PI,
         )?;
-        positive("joint_limit_rad", self.joint_limit_rad)?;
         positive("max_velocity_rad_s", self.max_velocity_rad_s)?;
         for (key, x) in [
             ("start_base_rad", self.start_base_rad),
@@ -193,8 +204,7 @@ impl Distribution {
             0.0,
             std::f64::consts::PI,
         )?;
-        within("wrist_reach_fraction", self.wrist_reach_fraction, 0.0, 1.0)?;
-        positive("wrist_reach_fraction", self.wrist_reach_fraction)?;
+        above_within("wrist_reach_fraction", self.wrist_reach_fraction, 0.0, 1.0)?;
         let (lo, hi) = self.obstacle_count;
         if lo > hi || hi > MAX_OBSTACLES {
             return refuse(
@@ -272,6 +282,16 @@ mod tests {
         assert_eq!(bad(|d| d.start_base_rad = 3.0), Err("start_base_rad"));
         assert_eq!(bad(|d| d.duration_s = f64::NAN), Err("duration_s"));
         assert_eq!(bad(|d| d.max_draws = 0), Err("max_draws"));
+        assert_eq!(bad(|d| d.joint_limit_rad = 0.0), Err("joint_limit_rad"));
+        assert_eq!(bad(|d| d.joint_limit_rad = 3.2), Err("joint_limit_rad"));
+        assert_eq!(
+            bad(|d| d.wrist_reach_fraction = 0.0),
+            Err("wrist_reach_fraction")
+        );
+        assert_eq!(
+            bad(|d| d.wrist_reach_fraction = 1.01),
+            Err("wrist_reach_fraction")
+        );
         assert_eq!(bad(|_| {}), Ok(()));
         let e = toml::from_str::<Distribution>("obstacle_speeds = [1, 2]").unwrap_err();
         assert!(e.to_string().contains("obstacle_speeds"), "{e}");

@@ -10,7 +10,11 @@
 //! - an obstacle overlapping a link of the arm at t = 0;
 //! - an obstacle whose path sweeps over the fixed base (its surface comes within
 //!   [`Distribution::base_margin_mm`] of the base, where no link can move away);
-//! - an object that passes through an obstacle (its centre inside the disc).
+//! - an object that passes through an obstacle (its centre inside the disc);
+//! - a scene in which no motion of joint 1 keeps link 1, which only turns about
+//!   the base, clear of the obstacles (one circling the base within its reach, or
+//!   one that drives it into a joint limit): [`base_link_trapped`], exact in that
+//!   one dimension. The rest of the arm is left to the controller.
 //!
 //! "Within reach for the whole scene" is part of the distribution, not an
 //! exclusion: the object's path is drawn inside an annulus of the reach, and its
@@ -31,7 +35,9 @@ use crate::scene::{Attitude, Motion, ObjectModel, ObstacleModel, Orbit};
 use crate::types::Point;
 
 mod distribution;
+mod trapped;
 pub use distribution::{Distribution, DistributionError};
+pub use trapped::base_link_trapped;
 
 /// Why a draw was excluded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -42,14 +48,18 @@ pub enum Exclusion {
     ObstacleOverBase,
     /// The object passes through an obstacle.
     ObjectThroughObstacle,
+    /// No motion of joint 1 (within its limits and speed limit) keeps link 1 clear
+    /// of the obstacles for the whole scene ([`base_link_trapped`]).
+    BaseLinkTrapped,
 }
 
 impl Exclusion {
     /// Every exclusion, in report order.
-    pub const ALL: [Exclusion; 3] = [
+    pub const ALL: [Exclusion; 4] = [
         Exclusion::ObstacleOverlapsArm,
         Exclusion::ObstacleOverBase,
         Exclusion::ObjectThroughObstacle,
+        Exclusion::BaseLinkTrapped,
     ];
 
     /// snake_case name for reports.
@@ -58,13 +68,14 @@ impl Exclusion {
             Exclusion::ObstacleOverlapsArm => "obstacle_overlaps_arm",
             Exclusion::ObstacleOverBase => "obstacle_over_base",
             Exclusion::ObjectThroughObstacle => "object_through_obstacle",
+            Exclusion::BaseLinkTrapped => "base_link_trapped",
         }
     }
 }
 
 /// Excluded draws by reason (indexed like [`Exclusion::ALL`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct ExclusionCounts(pub [usize; 3]);
+pub struct ExclusionCounts(pub [usize; 4]);
 
 impl ExclusionCounts {
     /// Counts one.
@@ -155,6 +166,9 @@ pub fn exclusion(s: &Scenario, d: &Distribution) -> Option<Exclusion> {
                 return Some(Exclusion::ObjectThroughObstacle);
             }
         }
+    }
+    if base_link_trapped(s) {
+        return Some(Exclusion::BaseLinkTrapped);
     }
     None
 }

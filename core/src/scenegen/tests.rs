@@ -48,10 +48,29 @@ fn the_distribution_is_what_it_says_over_many_scenes() {
     assert_eq!(joints.into_iter().collect::<Vec<_>>(), vec![4, 6, 8]);
     assert_eq!(counts.len(), 8, "{counts:?}");
     assert!(kinds.len() >= 4, "{kinds:?}");
-    // Every kind of exclusion happens in 200 scenes (else the checks test nothing).
+    // Every kind of exclusion happens in 200 scenes (else the checks test nothing),
+    // except a trapped link 1, about one draw in a thousand
+    // (`a_trapped_link_1_is_drawn_again_in_the_default_distribution`).
     for e in Exclusion::ALL {
-        assert!(excluded.of(e) > 0, "{} never excluded", e.name());
+        if e != Exclusion::BaseLinkTrapped {
+            assert!(excluded.of(e) > 0, "{} never excluded", e.name());
+        }
     }
+}
+
+#[test]
+fn a_trapped_link_1_is_drawn_again_in_the_default_distribution() {
+    // Scene 177 of seed 3: the first draw let an obstacle drive link 1 into joint
+    // 1's limit (it touched with every controller tried); it is drawn again.
+    let d = Distribution::default();
+    let g = generate(&d, 3, 177);
+    assert_eq!(
+        g.excluded.of(Exclusion::BaseLinkTrapped),
+        1,
+        "{:?}",
+        g.excluded
+    );
+    assert!(!base_link_trapped(&g.scenario));
 }
 
 proptest! {
@@ -70,6 +89,7 @@ proptest! {
         let mut buf = [Obstacle::still(Point::zeros(), 0.0); MAX_OBSTACLES];
         let n = cfg.scene.obstacles_at(0.0, &mut buf);
         prop_assert!(clearance(&frames, &buf[..n]) > 0.0, "an obstacle overlaps the arm at t = 0");
+        prop_assert!(!base_link_trapped(s), "link 1 trapped");
         let reach = cfg.true_arm.reach();
         let mut t = 0.0;
         while t <= s.duration_s {

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use pursuit_core::scenario::Scenario;
+use pursuit_core::scenegen::base_link_clear_way_until;
 use pursuit_core::sim::{self, SimConfig, SimResult};
 use pursuit_core::{MAX_OBSTACLES, Obstacle, Point};
 use serde::Serialize;
@@ -59,6 +60,13 @@ pub struct ContactSummary {
     pub obstacle: String,
     /// The deepest the link went into it during that contact, mm.
     pub depth_mm: f64,
+    /// The last time before the contact at which link 1, which only turns about the
+    /// base, still had a way to stay clear to the end of the scene (from where joint
+    /// 1 was then, within its limits and speed), s. Long before `t_s`: a contact of
+    /// link 1 was sealed then, and only a controller that saw it coming that early
+    /// could have avoided it. None: link 1 had no clear way from the start.
+    /// (`pursuit_core::scenegen::base_link_clear_way_until`.)
+    pub link1_clear_until_s: Option<f64>,
 }
 
 /// The summary of one scene: `summary.json`, `simulate --json`, a suite row.
@@ -108,6 +116,12 @@ fn obstacle_name(s: &Scenario, j: usize) -> String {
     }
 }
 
+/// [`ContactSummary::link1_clear_until_s`] from the recorded samples.
+fn link1_clear_until(r: &SceneRun, before: f64) -> Option<f64> {
+    let q1: Vec<(f64, f64)> = r.result.samples.iter().map(|s| (s.t, s.q[0])).collect();
+    base_link_clear_way_until(&r.scenario, &q1, before)
+}
+
 /// The summary of a run, rounded as `pursuit run` rounds.
 pub fn summary(r: &SceneRun) -> SceneSummary {
     let res = &r.result;
@@ -129,6 +143,7 @@ pub fn summary(r: &SceneRun) -> SceneSummary {
             link: c.link,
             obstacle: obstacle_name(&r.scenario, c.obstacle),
             depth_mm: round(c.depth_mm, 3),
+            link1_clear_until_s: link1_clear_until(r, c.t_s).map(|t| round(t, 3)),
         }),
         path_changes: res.path_changes,
         blocked_s: round(res.blocked_s, 3),
@@ -174,8 +189,20 @@ pub fn summary_text(s: &SceneSummary) -> String {
             "first contact at {:.3} s: link {} into obstacle {} ({:.1} mm deep)",
             c.t_s, c.link, c.obstacle, c.depth_mm
         );
+        let _ = writeln!(t, "{}", link1_way(c));
     }
     t
+}
+
+/// When link 1's clear way ended, in words.
+pub fn link1_way(c: &ContactSummary) -> String {
+    match c.link1_clear_until_s {
+        Some(u) => format!(
+            "link 1 had a clear way until {u:.2} s ({:.2} s before the contact)",
+            c.t_s - u
+        ),
+        None => "link 1 had no clear way from the start".to_string(),
+    }
 }
 
 /// The wire value of a phase, for the trajectory's `phase` column.

@@ -489,14 +489,15 @@ impl Suite {
                 let s = &r.summary;
                 if let Some(c) = &s.first_contact {
                     o += &format!(
-                        "  {}  link {} into {} at {:.2} s, {:.1} mm deep; min clearance {} mm, path {}\n",
+                        "  {}  link {} into {} at {:.2} s, {:.1} mm deep; min clearance {} mm, path {}; {}\n",
                         s.scenario,
                         c.link,
                         c.obstacle,
                         c.t_s,
                         c.depth_mm,
                         f(s.min_clearance_mm, 1),
-                        s.path.as_deref().unwrap_or("-")
+                        s.path.as_deref().unwrap_or("-"),
+                        super::scene::link1_way(c)
                     );
                 }
             }

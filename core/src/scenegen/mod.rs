@@ -37,7 +37,7 @@ use crate::types::Point;
 mod distribution;
 mod trapped;
 pub use distribution::{Distribution, DistributionError};
-pub use trapped::base_link_trapped;
+pub use trapped::{base_link_clear_way_until, base_link_trapped};
 
 /// Why a draw was excluded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -31,82 +31,162 @@ const ANGLE_STEP_RAD: f64 = 0.01;
 /// Time between the samples, s.
 const STEP_S: f64 = 0.02;
 
+/// The grid of joint-1 angles over a scene's time, and which cells are clear.
+struct Grid<'a> {
+    s: &'a Scenario,
+    l1: f64,
+    lo: f64,
+    h: f64,
+    cells: usize,
+    steps: usize,
+    /// Cells joint 1 may move per sample.
+    reach: usize,
+    tolerance: f64,
+    /// The obstacles within link 1's reach at the sample last placed.
+    discs: Vec<(Point, f64)>,
+}
+
+impl<'a> Grid<'a> {
+    fn new(s: &'a Scenario) -> Option<Self> {
+        let l1 = *s.arm.lengths_mm.first()?;
+        let (lo, hi) = (s.arm.joint_min_rad, s.arm.joint_max_rad);
+        if !(hi > lo && l1 > 0.0 && s.duration_s >= 0.0) {
+            return None;
+        }
+        let cells = ((hi - lo) / ANGLE_STEP_RAD).ceil() as usize + 1;
+        let h = (hi - lo) / (cells - 1) as f64;
+        Some(Self {
+            s,
+            l1,
+            lo,
+            h,
+            cells,
+            steps: (s.duration_s / STEP_S).ceil() as usize,
+            // A true motion moves at most `w dt`; rounding both ends to the grid
+            // adds at most one step.
+            reach: (s.arm.max_velocity_rad_s.max(0.0) * STEP_S / h + 1.0).floor() as usize,
+            tolerance: l1 * h / 2.0,
+            discs: Vec::with_capacity(s.obstacles.len()),
+        })
+    }
+
+    fn time(&self, k: usize) -> f64 {
+        (k as f64 * STEP_S).min(self.s.duration_s)
+    }
+
+    /// The sample nearest `t`.
+    fn sample(&self, t: f64) -> usize {
+        ((t / STEP_S).round().max(0.0) as usize).min(self.steps)
+    }
+
+    /// The cell nearest `q`.
+    fn cell(&self, q: f64) -> usize {
+        (((q - self.lo) / self.h).round().max(0.0) as usize).min(self.cells - 1)
+    }
+
+    fn place(&mut self, k: usize) {
+        let t = self.time(k);
+        let reach = self.l1 + self.tolerance;
+        self.discs.clear();
+        self.discs.extend(
+            self.s
+                .obstacles
+                .iter()
+                .map(|o| (o.motion.position(t), o.radius_mm))
+                .filter(|&(c, r)| c.norm() - r <= reach),
+        );
+    }
+
+    /// Whether link 1 at cell `i` is clear (to the tolerance) at the sample placed.
+    fn free(&self, i: usize) -> bool {
+        let a = self.lo + self.h * i as f64;
+        let tip = Point::new(a.cos(), a.sin()) * self.l1;
+        self.discs
+            .iter()
+            .all(|&(c, r)| segment_point_distance(Point::zeros(), tip, c) - r > -self.tolerance)
+    }
+
+    /// `to[i]`: cell `i` is free at sample `k` and within `reach` of a set cell of
+    /// `from`. Returns whether any is.
+    fn step(
+        &mut self,
+        k: usize,
+        from: &[bool],
+        to: &mut [bool],
+        left: &mut [Option<usize>],
+    ) -> bool {
+        self.place(k);
+        let mut nearest = None;
+        for (i, l) in left.iter_mut().enumerate() {
+            if from[i] {
+                nearest = Some(i);
+            }
+            *l = nearest;
+        }
+        let mut nearest_right = None;
+        let mut any = false;
+        for i in (0..self.cells).rev() {
+            if from[i] {
+                nearest_right = Some(i);
+            }
+            let by_left = left[i].is_some_and(|j| i - j <= self.reach);
+            let by_right = nearest_right.is_some_and(|j| j - i <= self.reach);
+            to[i] = (by_left || by_right) && self.free(i);
+            any |= to[i];
+        }
+        any
+    }
+}
+
 /// Whether no motion of joint 1, within its limits and speed limit and starting at
 /// its initial angle, keeps link 1 clear of every obstacle over the scene. `false`
 /// when the scene has no link (nothing to trap). About 10 ms for 16 obstacles.
 pub fn base_link_trapped(s: &Scenario) -> bool {
-    let step_s = STEP_S;
-    let (Some(&l1), Some(&q0)) = (s.arm.lengths_mm.first(), s.arm.initial_rad.first()) else {
+    let (Some(mut g), Some(&q0)) = (Grid::new(s), s.arm.initial_rad.first()) else {
         return false;
     };
-    let (lo, hi) = (s.arm.joint_min_rad, s.arm.joint_max_rad);
-    if !(hi > lo && l1 > 0.0 && s.duration_s >= 0.0) {
-        return false;
-    }
-    let cells = ((hi - lo) / ANGLE_STEP_RAD).ceil() as usize + 1;
-    let h = (hi - lo) / (cells - 1) as f64;
-    let angle = |i: usize| lo + h * i as f64;
-    let tolerance = l1 * h / 2.0;
-    // Cells joint 1 may move per sample: a true motion moves at most `w dt`, and
-    // rounding both ends to the grid adds at most one step.
-    let reach = (s.arm.max_velocity_rad_s.max(0.0) * step_s / h + 1.0).floor() as usize;
-    // The centre and radius of each obstacle within link 1's reach at the sample
-    // being looked at.
-    let mut discs: Vec<(Point, f64)> = Vec::with_capacity(s.obstacles.len());
-    let place = |t: f64, discs: &mut Vec<(Point, f64)>| {
-        discs.clear();
-        discs.extend(
-            s.obstacles
-                .iter()
-                .map(|o| (o.motion.position(t), o.radius_mm))
-                .filter(|&(c, r)| c.norm() - r <= l1 + tolerance),
-        );
-    };
-    let free = |discs: &[(Point, f64)], i: usize| {
-        let tip = Point::new(angle(i).cos(), angle(i).sin()) * l1;
-        discs
-            .iter()
-            .all(|&(c, r)| segment_point_distance(Point::zeros(), tip, c) - r > -tolerance)
-    };
-
-    let start = (((q0 - lo) / h).round().max(0.0) as usize).min(cells - 1);
-    let mut now = vec![false; cells];
-    place(0.0, &mut discs);
-    if !free(&discs, start) {
+    let mut now = vec![false; g.cells];
+    let mut next = vec![false; g.cells];
+    let mut left = vec![None; g.cells];
+    g.place(0);
+    let start = g.cell(q0);
+    if !g.free(start) {
         return true;
     }
     now[start] = true;
-    let mut next = vec![false; cells];
-    // For each cell, the nearest reachable cell at or left of it.
-    let mut left = vec![None::<usize>; cells];
-    let steps = (s.duration_s / step_s).ceil() as usize;
-    for k in 1..=steps {
-        place((k as f64 * step_s).min(s.duration_s), &mut discs);
-        // Dilate the reachable cells by `reach`, then keep the free ones.
-        let mut nearest = None;
-        for i in 0..cells {
-            if now[i] {
-                nearest = Some(i);
-            }
-            left[i] = nearest;
-        }
-        let mut nearest_right = None;
-        let mut any = false;
-        for i in (0..cells).rev() {
-            if now[i] {
-                nearest_right = Some(i);
-            }
-            let by_left = left[i].is_some_and(|j| i - j <= reach);
-            let by_right = nearest_right.is_some_and(|j| j - i <= reach);
-            next[i] = (by_left || by_right) && free(&discs, i);
-            any |= next[i];
-        }
-        if !any {
+    for k in 1..=g.steps {
+        if !g.step(k, &now, &mut next, &mut left) {
             return true;
         }
         std::mem::swap(&mut now, &mut next);
     }
     false
+}
+
+/// For a run's joint-1 angles `q1` (time, s; angle, rad; in time order), the last
+/// time before `before` at which some motion of joint 1 from where it was could
+/// still keep link 1 clear to the end of the scene (with the tolerances of
+/// [`base_link_trapped`]). None when there was none: the run began trapped. After
+/// it, link 1 could not avoid a contact, whatever the controller did.
+pub fn base_link_clear_way_until(s: &Scenario, q1: &[(f64, f64)], before: f64) -> Option<f64> {
+    let mut g = Grid::new(s)?;
+    // viable[k]: the cells from which a clear motion lasts from sample k to the end.
+    let mut viable = vec![vec![false; g.cells]; g.steps + 1];
+    let mut left = vec![None; g.cells];
+    g.place(g.steps);
+    for i in 0..g.cells {
+        viable[g.steps][i] = g.free(i);
+    }
+    for k in (0..g.steps).rev() {
+        let (head, tail) = viable.split_at_mut(k + 1);
+        // (Reaching back is symmetric: within `reach` of a cell viable at k + 1.)
+        g.step(k, &tail[0], &mut head[k], &mut left);
+    }
+    q1.iter()
+        .rev()
+        .filter(|&&(t, _)| t < before)
+        .find(|&&(t, q)| viable[g.sample(t)][g.cell(q)])
+        .map(|&(t, _)| t)
 }
 
 #[cfg(test)]
@@ -201,6 +281,37 @@ mod tests {
         assert!(!base_link_trapped(&s));
         s.arm.initial_rad[0] = 0.0;
         assert!(base_link_trapped(&s));
+    }
+
+    #[test]
+    fn the_clear_way_ends_seconds_before_a_held_link_1_is_hit() {
+        // The upward sweep from out of reach, joint 1 allowed only up to 0.9 rad:
+        // link 1, ahead of it at -0.5 rad, has to get behind it (clockwise) while
+        // the obstacle is still beyond its end, about 1 s in.
+        let sweep = r#"{ kind = "line", start_mm = [80.0, -200.0], velocity_mm_s = [0.0, 40.0] }"#;
+        let mut s = scene(-0.5, sweep);
+        s.arm.joint_max_rad = 0.9;
+        assert!(!base_link_trapped(&s));
+        let times = (0..2000).map(|k| k as f64 * 0.01);
+        // Held still, it is hit about 3 s in; its clear way ended two seconds before.
+        let tip = Point::new((-0.5f64).cos(), (-0.5f64).sin()) * 150.0;
+        let hit = times
+            .clone()
+            .find(|&t| {
+                let c = s.obstacles[0].motion.position(t);
+                segment_point_distance(Point::zeros(), tip, c) <= 25.0
+            })
+            .expect("the still link is hit");
+        assert!(hit > 2.5 && hit < 3.5, "{hit}");
+        let still: Vec<(f64, f64)> = times.clone().map(|t| (t, -0.5)).collect();
+        let until = base_link_clear_way_until(&s, &still, hit).expect("clear at the start");
+        assert!(until > 0.3 && until < 1.5, "{until}");
+        // Turning behind it at once (at 1 rad/s, to -1.6 rad) keeps the way clear.
+        let behind: Vec<(f64, f64)> = times.map(|t| (t, (-0.5 - t).max(-1.6))).collect();
+        let until = base_link_clear_way_until(&s, &behind, 20.0).expect("clear");
+        assert!(until > 19.9, "{until}");
+        // Only the samples before `before` count.
+        assert_eq!(base_link_clear_way_until(&s, &behind, 0.0), None);
     }
 
     proptest! {

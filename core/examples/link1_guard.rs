@@ -77,7 +77,9 @@ impl Guard {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.len() < 5 || (args.len() - 3) % 2 != 0 {
-        eprintln!("usage: link1_guard HORIZON_S MARGIN_MM SPEED_RAD_S (SCENE.toml TRAJECTORY.csv)...");
+        eprintln!(
+            "usage: link1_guard HORIZON_S MARGIN_MM SPEED_RAD_S (SCENE.toml TRAJECTORY.csv)..."
+        );
         std::process::exit(2);
     }
     let number = |i: usize| -> f64 { args[i].parse().expect("a number") };

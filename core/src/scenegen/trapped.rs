@@ -44,6 +44,8 @@ struct Grid<'a> {
     tolerance: f64,
     /// The obstacles within link 1's reach at the sample last placed.
     discs: Vec<(Point, f64)>,
+    /// Scratch of [`Grid::step`]: for each cell, the nearest set cell at or left of it.
+    left: Vec<Option<usize>>,
 }
 
 impl<'a> Grid<'a> {
@@ -67,6 +69,7 @@ impl<'a> Grid<'a> {
             reach: (s.arm.max_velocity_rad_s.max(0.0) * STEP_S / h + 1.0).floor() as usize,
             tolerance: l1 * h / 2.0,
             discs: Vec::with_capacity(s.obstacles.len()),
+            left: vec![None; cells],
         })
     }
 
@@ -108,16 +111,10 @@ impl<'a> Grid<'a> {
 
     /// `to[i]`: cell `i` is free at sample `k` and within `reach` of a set cell of
     /// `from`. Returns whether any is.
-    fn step(
-        &mut self,
-        k: usize,
-        from: &[bool],
-        to: &mut [bool],
-        left: &mut [Option<usize>],
-    ) -> bool {
+    fn step(&mut self, k: usize, from: &[bool], to: &mut [bool]) -> bool {
         self.place(k);
         let mut nearest = None;
-        for (i, l) in left.iter_mut().enumerate() {
+        for (i, l) in self.left.iter_mut().enumerate() {
             if from[i] {
                 nearest = Some(i);
             }
@@ -129,7 +126,7 @@ impl<'a> Grid<'a> {
             if from[i] {
                 nearest_right = Some(i);
             }
-            let by_left = left[i].is_some_and(|j| i - j <= self.reach);
+            let by_left = self.left[i].is_some_and(|j| i - j <= self.reach);
             let by_right = nearest_right.is_some_and(|j| j - i <= self.reach);
             to[i] = (by_left || by_right) && self.free(i);
             any |= to[i];
@@ -147,7 +144,6 @@ pub fn base_link_trapped(s: &Scenario) -> bool {
     };
     let mut now = vec![false; g.cells];
     let mut next = vec![false; g.cells];
-    let mut left = vec![None; g.cells];
     g.place(0);
     let start = g.cell(q0);
     if !g.free(start) {
@@ -155,7 +151,7 @@ pub fn base_link_trapped(s: &Scenario) -> bool {
     }
     now[start] = true;
     for k in 1..=g.steps {
-        if !g.step(k, &now, &mut next, &mut left) {
+        if !g.step(k, &now, &mut next) {
             return true;
         }
         std::mem::swap(&mut now, &mut next);
@@ -172,7 +168,6 @@ pub fn base_link_clear_way_until(s: &Scenario, q1: &[(f64, f64)], before: f64) -
     let mut g = Grid::new(s)?;
     // viable[k]: the cells from which a clear motion lasts from sample k to the end.
     let mut viable = vec![vec![false; g.cells]; g.steps + 1];
-    let mut left = vec![None; g.cells];
     g.place(g.steps);
     for i in 0..g.cells {
         viable[g.steps][i] = g.free(i);
@@ -180,7 +175,7 @@ pub fn base_link_clear_way_until(s: &Scenario, q1: &[(f64, f64)], before: f64) -
     for k in (0..g.steps).rev() {
         let (head, tail) = viable.split_at_mut(k + 1);
         // (Reaching back is symmetric: within `reach` of a cell viable at k + 1.)
-        g.step(k, &tail[0], &mut head[k], &mut left);
+        g.step(k, &tail[0], &mut head[k]);
     }
     q1.iter()
         .rev()

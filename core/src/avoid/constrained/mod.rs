@@ -42,6 +42,7 @@
 //! What the constraints guarantee between two ticks, and under what assumptions,
 //! is in the README ("Safety: what the constraints guarantee").
 
+pub mod base_guard;
 mod gaps;
 mod keys;
 mod pairs;
@@ -53,6 +54,7 @@ use super::{MethodOutput, Step};
 use crate::dls;
 use crate::qp::{MAX_VARS, Problem, QpError, Solver};
 use crate::types::*;
+use base_guard::BaseGuard;
 use gaps::Gaps;
 use keys::{SLACK_KEY, box_key};
 use pairs::Pairs;
@@ -67,6 +69,7 @@ pub struct Constrained {
     params: ConstrainedParams,
     pairs: Pairs,
     gaps: Gaps,
+    guard: BaseGuard,
     problem: Problem,
     solver: Solver,
     /// The least give when the pairs cannot all be met.
@@ -95,6 +98,7 @@ impl Constrained {
             params,
             pairs: Pairs::default(),
             gaps: Gaps::default(),
+            guard: BaseGuard::new(),
             problem: Problem::default(),
             solver: Solver::default(),
             least_solver: Solver::default(),
@@ -117,6 +121,11 @@ impl Constrained {
     /// The closing gaps the last step pulled the arm out of.
     pub fn gaps(&self) -> impl Iterator<Item = &Gap> {
         self.gaps.iter()
+    }
+
+    /// The guard for link 1 (its verdict and alarms).
+    pub fn base_guard(&self) -> &BaseGuard {
+        &self.guard
     }
 
     /// The pairs constrained in the last step.
@@ -149,6 +158,7 @@ impl Constrained {
         let p = self.params;
         self.pairs.find(s, &p);
         self.gaps.find(s, self.pairs.as_slice(), &p);
+        self.guard.advance(s, &p);
         let (lambda, task, wanted) = match objective {
             Objective::Task(dx) => {
                 let (lambda, v) = self.task_cost(s, n, &dx);
@@ -318,6 +328,12 @@ impl Constrained {
                 }
                 self.problem.add_a(i, -w * jv(i));
             }
+        }
+        if let Some(v) = self.guard.escape_velocity(s.q[0], s.limits.max_velocity[0]) {
+            // w (qd_1 - v)^2: the escape of link 1 (base_guard).
+            let w = scale * p.base_escape_weight;
+            self.problem.add_g(0, 0, w);
+            self.problem.add_a(0, -w * v);
         }
         if p.limit_band_rad > 0.0 {
             for i in 0..n {

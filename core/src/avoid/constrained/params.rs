@@ -72,6 +72,22 @@ pub struct ConstrainedParams {
     /// half the warning time and less; it falls to 0 at the warning time.
     /// Typical: 30.
     pub gap_weight: f64,
+    /// Horizon of the guard for link 1 ([`super::base_guard`]): obstacles carried
+    /// straight on this long, s (0: no guard; at most 20). Typical: 10.
+    pub base_guard_s: f64,
+    /// The guard's alarm margin: the alarm is up when joint 1 has no way that keeps
+    /// link 1 this far clear to the horizon at `base_guard_speed_rad_s`, mm.
+    /// Typical: 10.
+    pub base_guard_margin_mm: f64,
+    /// The joint-1 speed the alarm sweep allows, rad/s (at most joint 1's limit;
+    /// at least one grid cell per sweep step, 0.2 rad/s). Typical: 0.3.
+    pub base_guard_speed_rad_s: f64,
+    /// The share of joint 1's speed limit an escape may use (its clearance is the
+    /// stopping distance plus 1 mm), dimensionless, in (0, 1]. Typical: 0.8.
+    pub base_escape_speed_share: f64,
+    /// Weight of the escape's wish on joint 1, mm^2 per (rad/s)^2 (the task's
+    /// weights are the squared lever arms, 1e4 to 1e6 mm^2). Typical: 1e6.
+    pub base_escape_weight: f64,
 }
 
 impl Default for ConstrainedParams {
@@ -96,6 +112,11 @@ impl Default for ConstrainedParams {
             gap_speed_mm_s: 300.0,
             gap_past_mm: 30.0,
             gap_weight: 30.0,
+            base_guard_s: 10.0,
+            base_guard_margin_mm: 10.0,
+            base_guard_speed_rad_s: 0.3,
+            base_escape_speed_share: 0.8,
+            base_escape_weight: 1e6,
         }
     }
 }
@@ -162,10 +183,29 @@ impl ConstrainedParams {
             ("gap_thread_mm_s", p.gap_thread_mm_s),
             ("gap_past_mm", p.gap_past_mm),
             ("gap_weight", p.gap_weight),
+            ("base_guard_margin_mm", p.base_guard_margin_mm),
+            ("base_escape_weight", p.base_escape_weight),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return e(what, v, "must be finite and >= 0");
             }
+        }
+        if !(p.base_guard_s.is_finite() && (0.0..=20.0).contains(&p.base_guard_s)) {
+            return e("base_guard_s", p.base_guard_s, "must be in [0, 20]");
+        }
+        if !(p.base_guard_speed_rad_s.is_finite() && p.base_guard_speed_rad_s > 0.0) {
+            return e(
+                "base_guard_speed_rad_s",
+                p.base_guard_speed_rad_s,
+                "must be finite and > 0",
+            );
+        }
+        if !(p.base_escape_speed_share > 0.0 && p.base_escape_speed_share <= 1.0) {
+            return e(
+                "base_escape_speed_share",
+                p.base_escape_speed_share,
+                "must be in (0, 1]",
+            );
         }
         if !(p.blocked_min_speed_mm_s.is_finite() && p.blocked_min_speed_mm_s >= 0.0) {
             return e(

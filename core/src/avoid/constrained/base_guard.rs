@@ -109,9 +109,8 @@ pub struct BaseGuard {
     escape_v: Box<[Mask; MAX_STEPS + 1]>,
     /// Seconds since the current sweep's snapshot.
     age_s: f64,
-    /// The last verdict and the age of its snapshot, s.
+    /// The last verdict.
     verdict: Verdict,
-    verdict_age_s: f64,
     /// The escape in force (target, rad; lead, s) and the age of its snapshot, s:
     /// it holds through clear verdicts until they have lasted [`RELEASE_S`].
     escape: Option<(f64, f64)>,
@@ -149,7 +148,6 @@ impl BaseGuard {
             escape_v: Box::new([[0; WORDS]; MAX_STEPS + 1]),
             age_s: 0.0,
             verdict: Verdict::Unknown,
-            verdict_age_s: 0.0,
             escape: None,
             escape_age_s: 0.0,
             clear_for_s: 0.0,
@@ -177,7 +175,6 @@ impl BaseGuard {
             return;
         }
         self.age_s += s.dt;
-        self.verdict_age_s += s.dt;
         self.escape_age_s += s.dt;
         if self.next.is_none() && !self.begin(s, p) {
             self.verdict = Verdict::Unknown;
@@ -326,7 +323,6 @@ impl BaseGuard {
         if is_alarm && !was_alarm {
             self.alarms += 1;
         }
-        self.verdict_age_s = self.age_s;
         match self.verdict {
             Verdict::Escape { target, lead_s } => {
                 self.escape = Some((target, lead_s));
@@ -401,9 +397,14 @@ fn set_bit(m: &mut Mask, i: usize) {
     m[i / 64] |= 1 << (i % 64);
 }
 
+/// Clears bits `from..=to`, a word at a time.
 fn clear_range(m: &mut Mask, from: usize, to: usize) {
-    for i in from..=to {
-        m[i / 64] &= !(1 << (i % 64));
+    for w in from / 64..=to / 64 {
+        let lo = if w == from / 64 { from % 64 } else { 0 };
+        let hi = if w == to / 64 { to % 64 } else { 63 };
+        // Bits lo..=hi of the word.
+        let bits = (u64::MAX >> (63 - hi)) & (u64::MAX << lo);
+        m[w] &= !bits;
     }
 }
 
@@ -416,24 +417,34 @@ fn and(a: &Mask, b: &Mask) -> Mask {
 }
 
 /// Every cell within `reach` cells of a set one (bits past the grid stay clear
-/// because the free masks they are combined with are clear there).
+/// because the free masks they are combined with are clear there). By doubling:
+/// a mask that covers `r` cells either side, or-ed with itself shifted `k` both
+/// ways, covers `r + k` with no gap when `k <= r + 1` (not `2r + 1`: at the ends
+/// of the mask the cover is cut off on one side).
 fn dilate(a: &Mask, reach: usize) -> Mask {
     let mut m = *a;
-    for _ in 0..reach {
-        let mut next = m;
-        for w in 0..WORDS {
-            next[w] |= m[w] << 1;
-            next[w] |= m[w] >> 1;
-            if w > 0 {
-                next[w] |= m[w - 1] >> 63;
-            }
-            if w + 1 < WORDS {
-                next[w] |= m[w + 1] << 63;
-            }
-        }
-        m = next;
+    let mut r = 0;
+    while r < reach {
+        let k = (reach - r).min(r + 1).min(63);
+        m = or_shifted(&m, k);
+        r += k;
     }
     m
+}
+
+/// `m | m << k | m >> k` across words, `1 <= k <= 63`.
+fn or_shifted(m: &Mask, k: usize) -> Mask {
+    let mut out = *m;
+    for w in 0..WORDS {
+        out[w] |= m[w] << k | m[w] >> k;
+        if w > 0 {
+            out[w] |= m[w - 1] >> (64 - k);
+        }
+        if w + 1 < WORDS {
+            out[w] |= m[w + 1] << (64 - k);
+        }
+    }
+    out
 }
 
 /// The first and last cells of the run of set cells that holds cell `c` (set).
@@ -476,14 +487,14 @@ mod tests {
         )
     }
 
-    /// The verdict of one whole sweep from joint 1 at `q1` among `obstacles`.
-    fn verdict(q1: f64, obstacles: &[Obstacle], p: &ConstrainedParams) -> Verdict {
+    /// `f` of a 1 ms tick's step of that arm with joint 1 at `q1` among `obstacles`.
+    fn with_step<R>(q1: f64, obstacles: &[Obstacle], f: impl FnOnce(&Step<'_>) -> R) -> R {
         let (model, limits) = arm();
         let q = joints_from(&[q1, -0.72, 0.393, 0.2]).expect("joints");
         let frames = model.frames(&q);
         let j = model.jacobian(&frames);
         let (dls, avoid) = (DlsParams::default(), AvoidParams::default());
-        let s = Step {
+        f(&Step {
             model: &model,
             frames: &frames,
             jacobian: &j,
@@ -493,15 +504,21 @@ mod tests {
             avoid: &avoid,
             obstacles,
             dt: 0.001,
-        };
-        let mut g = BaseGuard::new();
-        for _ in 0..10_000 {
-            g.advance(&s, p);
-            if g.verdict() != Verdict::Unknown {
-                return g.verdict();
+        })
+    }
+
+    /// The verdict of one whole sweep from joint 1 at `q1` among `obstacles`.
+    fn verdict(q1: f64, obstacles: &[Obstacle], p: &ConstrainedParams) -> Verdict {
+        with_step(q1, obstacles, |s| {
+            let mut g = BaseGuard::new();
+            for _ in 0..10_000 {
+                g.advance(s, p);
+                if g.verdict() != Verdict::Unknown {
+                    return g.verdict();
+                }
             }
-        }
-        panic!("no verdict in 10 000 ticks");
+            panic!("no verdict in 10 000 ticks");
+        })
     }
 
     /// Obstacle B of fast_obstacles-1-0090 `t` s into the scene: it crosses 40 mm
@@ -540,30 +557,15 @@ mod tests {
     /// Joint 1's step of the constrained method's hold at `q1`, after a second of
     /// ticks from the same state (long enough for sweeps to finish).
     fn hold_step(q1: f64, p: ConstrainedParams) -> f64 {
-        let (model, limits) = arm();
-        let q = joints_from(&[q1, -0.72, 0.393, 0.2]).expect("joints");
-        let frames = model.frames(&q);
-        let j = model.jacobian(&frames);
-        let (dls, avoid) = (DlsParams::default(), AvoidParams::default());
-        let obstacles = [b_at(5.0)];
-        let s = Step {
-            model: &model,
-            frames: &frames,
-            jacobian: &j,
-            q: &q,
-            limits: &limits,
-            dls: &dls,
-            avoid: &avoid,
-            obstacles: &obstacles,
-            dt: 0.001,
-        };
-        let mut c = super::super::Constrained::new(p);
-        let mut out = c.hold(&s, &q);
-        for _ in 0..1000 {
-            out = c.hold(&s, &q);
-        }
-        assert!(c.base_guard().alarms() <= 1);
-        out.command[0] - q1
+        with_step(q1, &[b_at(5.0)], |s| {
+            let mut c = super::super::Constrained::new(p);
+            let mut out = c.hold(s, s.q);
+            for _ in 0..1000 {
+                out = c.hold(s, s.q);
+            }
+            assert!(c.base_guard().alarms() <= 1);
+            out.command[0] - q1
+        })
     }
 
     #[test]
@@ -602,27 +604,12 @@ mod tests {
             base_guard_s: 0.0,
             ..Default::default()
         };
-        let (model, limits) = arm();
-        let q = joints_from(&[1.47, -0.72, 0.393, 0.2]).expect("joints");
-        let frames = model.frames(&q);
-        let j = model.jacobian(&frames);
-        let (dls, avoid) = (DlsParams::default(), AvoidParams::default());
-        let obstacles = [b_at(5.0)];
-        let s = Step {
-            model: &model,
-            frames: &frames,
-            jacobian: &j,
-            q: &q,
-            limits: &limits,
-            dls: &dls,
-            avoid: &avoid,
-            obstacles: &obstacles,
-            dt: 0.001,
-        };
         let mut g = BaseGuard::new();
-        for _ in 0..1000 {
-            g.advance(&s, &p);
-        }
+        with_step(1.47, &[b_at(5.0)], |s| {
+            for _ in 0..1000 {
+                g.advance(s, &p);
+            }
+        });
         assert_eq!(g.verdict(), Verdict::Unknown);
         assert_eq!(g.escape_velocity(1.47, 2.0), None);
         assert_eq!(g.alarms(), 0);
@@ -648,8 +635,26 @@ mod tests {
         let d = dilate(&m, 2);
         let set: Vec<usize> = (0..MAX_CELLS).filter(|&i| bit(&d, i)).collect();
         assert_eq!(set, vec![61, 62, 63, 64, 65]);
+        // Doubling reaches exactly as far as single steps would, across words.
+        let mut sparse = [0u64; WORDS];
+        for i in [0, 63, 64, 200, 300, 639] {
+            set_bit(&mut sparse, i);
+        }
+        for reach in 0..20 {
+            let mut single = sparse;
+            for _ in 0..reach {
+                single = or_shifted(&single, 1);
+            }
+            assert_eq!(dilate(&sparse, reach), single, "reach {reach}");
+        }
         let mut r = ones(200);
         clear_range(&mut r, 10, 150);
+        let left: Vec<usize> = (0..200).filter(|&i| bit(&r, i)).collect();
+        let want: Vec<usize> = (0..10).chain(151..200).collect();
+        assert_eq!(left, want, "a range across words");
+        let mut one = ones(200);
+        clear_range(&mut one, 64, 64);
+        assert!(!bit(&one, 64) && bit(&one, 63) && bit(&one, 65));
         assert_eq!(run_around(&r, 160, 200), (151, 199));
         assert_eq!(nearest(&r, 100, 200), Some(151));
         assert_eq!(nearest(&[0; WORDS], 100, 200), None);

@@ -120,6 +120,11 @@ pub struct SimResult {
     pub blocked_s: f64,
     /// Ticks in which the avoidance constraints could not all be met.
     pub relaxed_ticks: usize,
+    /// Escapes of the guard for link 1 (times it began to turn joint 1 out of a
+    /// closing way).
+    pub guard_escapes: u64,
+    /// Time the guard for link 1 spent turning joint 1, s.
+    pub guard_escape_s: f64,
 }
 
 /// A link touching an obstacle (clearance <= 0).
@@ -246,6 +251,8 @@ pub fn run(cfg: &SimConfig) -> Result<SimResult, SimError> {
     res.plan = guidance.plan().copied();
     res.path_changes = guidance.path_changes();
     res.blocked_s = guidance.blocked_s();
+    res.guard_escapes = guidance.escapes();
+    res.guard_escape_s = guidance.escaping_s();
     Ok(res)
 }
 
@@ -297,6 +304,8 @@ impl SimResult {
             path_changes: 0,
             blocked_s: 0.0,
             relaxed_ticks: 0,
+            guard_escapes: 0,
+            guard_escape_s: 0.0,
         }
     }
 }

@@ -13,15 +13,16 @@ use pursuit_core::scenario::Scenario;
 use pursuit_core::scenegen::{Distribution, generate};
 use pursuit_core::sim;
 
-/// Ticks with a link inside an obstacle, and the least clearance, mm.
-fn contacts(mut scenario: Scenario, guard: bool) -> (usize, f64) {
+/// Ticks with a link inside an obstacle, the least clearance (mm), and the
+/// guard's escapes as the run reports them.
+fn contacts(mut scenario: Scenario, guard: bool) -> (usize, f64, u64) {
     if !guard {
         scenario.controller.constrained.base_guard_s = 0.0;
     }
     let mut cfg = scenario.sim_config(0.001).expect("sim config");
     cfg.record_every = 100;
     let r = sim::run(&cfg).expect("runs");
-    (r.collision_ticks, r.min_clearance_mm)
+    (r.collision_ticks, r.min_clearance_mm, r.guard_escapes)
 }
 
 #[test]
@@ -29,13 +30,15 @@ fn link_1_turns_back_out_of_a_closing_trap_fast_obstacles_1_0039() {
     let text = include_str!("../../config/distributions/fast_obstacles.toml");
     let d: Distribution = toml::from_str(text).expect("the distribution parses");
     let g = generate(&d, 1, 39);
-    let (without, depth) = contacts(g.scenario.clone(), false);
+    let (without, depth, escapes) = contacts(g.scenario.clone(), false);
+    assert_eq!(escapes, 0, "no guard, yet {escapes} escapes reported");
     assert!(
         without > 0,
         "fast_obstacles-1-0039 no longer touches an obstacle without the guard (min \
          clearance {depth:.1} mm): pick another scene for this test"
     );
-    let (with, clearance) = contacts(g.scenario, true);
+    let (with, clearance, escapes) = contacts(g.scenario, true);
+    assert!(escapes >= 1, "no escape reported, yet no contact");
     assert_eq!(
         with, 0,
         "{with} ticks in contact with the guard (min clearance {clearance:.1} mm)"

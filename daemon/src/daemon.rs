@@ -417,6 +417,8 @@ pub fn daemon_summary(
         path: shared.path.load(Relaxed),
         path_changes: shared.path_changes.load(Relaxed),
         blocked_s: shared.blocked_ns.load(Relaxed) as f64 / 1e9,
+        guard_escapes: shared.guard_escapes.load(Relaxed),
+        guard_escape_s: shared.guard_escape_ns.load(Relaxed) as f64 / 1e9,
         plant_losses: shared.plant_losses.load(Relaxed),
         scene_losses: shared.scene_losses.load(Relaxed),
         phase_transitions: shared.phase_transitions.load(Relaxed),

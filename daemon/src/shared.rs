@@ -44,6 +44,10 @@ pub struct Shared {
     pub blocked: AtomicBool,
     /// Time the arm has spent blocked so far, ns.
     pub blocked_ns: AtomicU64,
+    /// Escapes of the guard for link 1 so far.
+    pub guard_escapes: AtomicU64,
+    /// Time the guard for link 1 has spent turning joint 1 so far, ns.
+    pub guard_escape_ns: AtomicU64,
     /// Control ticks run.
     pub ticks: AtomicU64,
     /// Deadlines skipped because a tick woke a whole period late or more.
@@ -79,6 +83,8 @@ impl Default for Shared {
             path_changes: AtomicU64::new(0),
             blocked: AtomicBool::new(false),
             blocked_ns: AtomicU64::new(0),
+            guard_escapes: AtomicU64::new(0),
+            guard_escape_ns: AtomicU64::new(0),
             ticks: AtomicU64::new(0),
             missed_deadlines: AtomicU64::new(0),
             plant_losses: AtomicU64::new(0),

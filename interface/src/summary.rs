@@ -99,6 +99,13 @@ pub struct DaemonSummary {
     /// Time the avoidance constraints held the arm back from its goal, s.
     #[serde(default)]
     pub blocked_s: f64,
+    /// Escapes of the guard for link 1 (times it began to turn joint 1 out of a
+    /// way that moving obstacles were closing).
+    #[serde(default)]
+    pub guard_escapes: u64,
+    /// Time the guard for link 1 spent turning joint 1, s.
+    #[serde(default)]
+    pub guard_escape_s: f64,
     /// Times the plant went silent.
     pub plant_losses: u64,
     /// Times the observations went stale.

@@ -98,6 +98,11 @@ pub struct SceneSummary {
     pub blocked_s: f64,
     /// Ticks in which the avoidance constraints could not all be met.
     pub relaxed_ticks: usize,
+    /// Escapes of the guard for link 1 (times it began to turn joint 1 out of a
+    /// closing way).
+    pub guard_escapes: u64,
+    /// Time the guard for link 1 spent turning joint 1, s.
+    pub guard_escape_s: f64,
     /// Scene length, s.
     pub duration_s: f64,
     /// Control ticks run.
@@ -148,6 +153,8 @@ pub fn summary(r: &SceneRun) -> SceneSummary {
         path_changes: res.path_changes,
         blocked_s: round(res.blocked_s, 3),
         relaxed_ticks: res.relaxed_ticks,
+        guard_escapes: res.guard_escapes,
+        guard_escape_s: round(res.guard_escape_s, 3),
         duration_s: r.config.duration_s,
         ticks: res.ticks,
     }
@@ -182,6 +189,11 @@ pub fn summary_text(s: &SceneSummary) -> String {
         t,
         "path changes {}  blocked {:.2} s  constraints relaxed in {} ticks",
         s.path_changes, s.blocked_s, s.relaxed_ticks
+    );
+    let _ = writeln!(
+        t,
+        "link-1 guard: {} escapes, {:.2} s turning joint 1",
+        s.guard_escapes, s.guard_escape_s
     );
     if let Some(c) = &s.first_contact {
         let _ = writeln!(

@@ -318,6 +318,18 @@ impl Suite {
             .count()
     }
 
+    /// Scenes in which the path in force changed, the arm was blocked, and the
+    /// guard for link 1 escaped (each at least once).
+    fn interventions(&self) -> (usize, usize, usize) {
+        let count =
+            |f: &dyn Fn(&SceneSummary) -> bool| self.rows.iter().filter(|r| f(&r.summary)).count();
+        (
+            count(&|s| s.path_changes > 0),
+            count(&|s| s.blocked_s > 0.0),
+            count(&|s| s.guard_escapes > 0),
+        )
+    }
+
     fn grasp_times(&self) -> Vec<f64> {
         let mut v: Vec<f64> = self
             .rows
@@ -384,6 +396,9 @@ impl Suite {
                 "p90": quantile(&c, 0.9), "bins": bins, "no_obstacles": self.rows.len() - c.len(),
             },
             "paths": paths,
+            "scenes_with_path_changes": self.interventions().0,
+            "scenes_blocked": self.interventions().1,
+            "scenes_with_guard_escapes": self.interventions().2,
             "excluded": excluded,
             "gave_up": self.gave_up,
             "elapsed_s": (self.elapsed_s * 1000.0).round() / 1000.0,
@@ -461,6 +476,10 @@ impl Suite {
             o += &format!("  {p}: {k}");
         }
         o += "\n";
+        let (changed, blocked, escaped) = self.interventions();
+        o += &format!(
+            "scenes where             the path changed: {changed}  the arm was blocked: {blocked}  link 1's guard escaped: {escaped}\n"
+        );
         o += "excluded draws          ";
         for e in Exclusion::ALL {
             o += &format!("  {}: {}", e.name(), self.excluded.of(e));

@@ -45,6 +45,9 @@ pub struct MethodOutput {
     pub pairs: usize,
     /// The pairs could not all be met and were relaxed.
     pub relaxed: bool,
+    /// The guard for link 1 turned joint 1 out of a closing way this tick
+    /// (`constrained::base_guard`; always false for the paper's method).
+    pub escaping: bool,
 }
 
 impl MethodOutput {
@@ -58,6 +61,7 @@ impl MethodOutput {
             active_pairs: 0,
             pairs: 0,
             relaxed: false,
+            escaping: false,
         }
     }
 }

@@ -66,6 +66,8 @@ pub struct GuidanceOutput {
     pub evading: bool,
     /// The arm is backing out to a posture with room after being blocked.
     pub retreating: bool,
+    /// The guard for link 1 turned joint 1 out of a closing way this tick.
+    pub escaping: bool,
 }
 
 /// Phase machine and per-tick goal. Allocation-free.
@@ -88,6 +90,9 @@ pub struct Guidance {
     home: Option<Joints>,
     blocked_for_s: f64,
     blocked_total_s: f64,
+    escaping: bool,
+    escapes: u64,
+    escaping_total_s: f64,
     infeasible_streak: usize,
     last_change_t: f64,
     path_changes: u64,
@@ -127,6 +132,9 @@ impl Guidance {
             home: None,
             blocked_for_s: 0.0,
             blocked_total_s: 0.0,
+            escaping: false,
+            escapes: 0,
+            escaping_total_s: 0.0,
             infeasible_streak: 0,
             last_change_t: f64::NEG_INFINITY,
             path_changes: 0,
@@ -167,6 +175,21 @@ impl Guidance {
     /// Whether the constraints have held the arm back for `blocked_after_s` now.
     pub fn is_blocked(&self) -> bool {
         self.blocked_for_s >= self.params.blocked_after_s
+    }
+
+    /// Escapes of the guard for link 1 so far (ticks on which one began).
+    pub fn escapes(&self) -> u64 {
+        self.escapes
+    }
+
+    /// Time the guard for link 1 spent turning joint 1 out of a closing way, s.
+    pub fn escaping_s(&self) -> f64 {
+        self.escaping_total_s
+    }
+
+    /// Whether the guard for link 1 turned joint 1 on the last tick.
+    pub fn is_escaping(&self) -> bool {
+        self.escaping
     }
 
     /// Times the arm backed out after being blocked.
@@ -342,12 +365,24 @@ impl Guidance {
             relaxed: out.is_some_and(|o| o.method.relaxed),
             evading: out.is_some_and(|o| (o.command - home).abs().max() > 1e-6),
             retreating: false,
+            escaping: out.is_some_and(|o| o.method.escaping),
         }
     }
 
     /// One tick at time `t` (s, same clock as the observations) from measured
     /// joints `q`, lasting `dt` s.
     pub fn tick(&mut self, t: f64, q: &Joints, dt: f64) -> GuidanceOutput {
+        let out = self.step(t, q, dt);
+        if out.escaping {
+            self.escapes += u64::from(!self.escaping);
+            self.escaping_total_s += dt;
+        }
+        self.escaping = out.escaping;
+        out
+    }
+
+    /// [`Guidance::tick`] before the guard's accounting.
+    fn step(&mut self, t: f64, q: &Joints, dt: f64) -> GuidanceOutput {
         let pose = self.tracker.model().pose(q);
         self.last_ee = pose.xy();
         let Some((obj, obj_v)) = self.object.at(t) else {
@@ -403,6 +438,7 @@ impl Guidance {
                         relaxed: out.method.relaxed,
                         evading: false,
                         retreating: true,
+                        escaping: out.method.escaping,
                     };
                 }
                 None if self.retreating => {
@@ -451,6 +487,7 @@ impl Guidance {
             relaxed: out.method.relaxed,
             evading: false,
             retreating: false,
+            escaping: out.method.escaping,
         }
     }
 
@@ -512,6 +549,7 @@ impl Guidance {
             relaxed: out.method.relaxed,
             evading: false,
             retreating: false,
+            escaping: out.method.escaping,
         })
     }
 

@@ -396,15 +396,16 @@ impl ControlLogic {
     }
 
     /// Publishes the path in force when it is new (the first plan, or a path
-    /// change), and the blocked state every tick.
+    /// change), and the blocked state and the guard's escapes every tick.
     fn report_plan(&mut self) {
         let s = &self.shared;
-        s.blocked
-            .store(self.driver.guidance().is_blocked(), Ordering::Relaxed);
-        s.blocked_ns.store(
-            (self.driver.guidance().blocked_s() * 1e9) as u64,
-            Ordering::Relaxed,
-        );
+        let g = self.driver.guidance();
+        s.blocked.store(g.is_blocked(), Ordering::Relaxed);
+        s.blocked_ns
+            .store((g.blocked_s() * 1e9) as u64, Ordering::Relaxed);
+        s.guard_escapes.store(g.escapes(), Ordering::Relaxed);
+        s.guard_escape_ns
+            .store((g.escaping_s() * 1e9) as u64, Ordering::Relaxed);
         let changes = self.driver.guidance().path_changes();
         let Some(plan) = self.driver.guidance().plan().copied() else {
             return;

@@ -162,6 +162,16 @@ pub fn summary_text(o: &Outcome, v: &Value) -> String {
         f(&v["final_orientation_error_rad"], 3),
         v["phase"].as_str().unwrap_or("-"),
     );
+    if let Some(d) = &o.daemon_summary {
+        let _ = writeln!(
+            t,
+            "path changes {}  blocked {} s  link-1 guard: {} escapes, {} s turning joint 1",
+            d["path_changes"],
+            f(&d["blocked_s"], 2),
+            d["guard_escapes"],
+            f(&d["guard_escape_s"], 2),
+        );
+    }
     let _ = writeln!(
         t,
         "rate {} Hz  ticks {}  missed deadlines {} ({:.3} %)  rt: fifo {} mlock {} pinned {}",
@@ -290,5 +300,17 @@ mod tests {
         let text = summary_text(&o, &v);
         assert!(text.contains("grasped at 9.500 s"), "{text}");
         assert!(text.contains("path C2"), "{text}");
+        assert!(!text.contains("link-1 guard"), "no daemon summary: {text}");
+        let o = Outcome {
+            daemon_summary: Some(json!({
+                "path_changes": 3, "blocked_s": 0.25, "guard_escapes": 2, "guard_escape_s": 1.5,
+            })),
+            ..o
+        };
+        let text = summary_text(&o, &summary_json(&o));
+        assert!(
+            text.contains("path changes 3  blocked 0.25 s  link-1 guard: 2 escapes, 1.50 s"),
+            "{text}"
+        );
     }
 }

@@ -165,6 +165,11 @@ impl BaseGuard {
         self.alarms
     }
 
+    /// Whether an escape is in force (the method's wish turns joint 1 this tick).
+    pub fn escaping(&self) -> bool {
+        self.escape.is_some()
+    }
+
     /// One tick of the guard: ages the verdict by `s.dt`, starts a sweep from the
     /// tick's state if none is in progress, and sweeps a tick's share of it.
     pub fn advance(&mut self, s: &Step<'_>, p: &ConstrainedParams) {

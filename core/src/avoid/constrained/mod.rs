@@ -220,6 +220,7 @@ impl Constrained {
             active_pairs,
             pairs: self.pairs.len(),
             relaxed,
+            escaping: self.guard.escaping(),
         }
     }
 

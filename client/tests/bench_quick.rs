@@ -2,7 +2,8 @@
 //! issue 5, each figure finite and positive (the `rate` counts `missed`,
 //! `missed_pct` and `max_hz` finite and >= 0: 0 is a legitimate result), every
 //! latency with samples and its percentiles in order (p50 <= p99 <= p99.9 <= max),
-//! and `meta.not_measured` is gone. (Values belong to the benchmark, not to this test.)
+//! and `meta.not_measured` is gone; issue 10's verdict on the constrained tick is the
+//! measured p99's against the budget. (Values belong to the benchmark, not to this test.)
 //! It also leaves no shared-memory file of its prefixes behind. The `rate` and
 //! `memory` sections start the real `pursuitd` and `sim-plant` from the target
 //! directory: build them first (`cargo build --release --workspace`).
@@ -73,12 +74,41 @@ fn quick_bench_reports_every_key() {
     let v: Value = serde_json::from_slice(&out.stdout).expect("one JSON object on stdout");
 
     let mut keys = Vec::new();
-    for n in ["obstacles_4", "obstacles_16", "obstacles_32", "naive_4"] {
+    let ticks = [
+        "obstacles_4",
+        "obstacles_16",
+        "obstacles_32",
+        "naive_4",
+        "constrained_4",
+        "constrained_16",
+        "constrained_32",
+    ];
+    for n in ticks {
         for p in ["p50_ns", "p99_ns"] {
             keys.push(format!("tick.{n}.{p}"));
         }
     }
     keys.push("tick.vs_naive".into());
+    // Issue 10's verdict at 4 and 32 obstacles: the measured p99 against the budget.
+    for n in ["constrained_4", "constrained_32"] {
+        keys.push(format!("tick.issue10.{n}.budget_p99_ns"));
+        let p99 = figure(&v, &format!("tick.issue10.{n}.p99_ns"));
+        assert_eq!(p99, figure(&v, &format!("tick.{n}.p99_ns")), "{n}");
+        let budget = figure(&v, &format!("tick.issue10.{n}.budget_p99_ns"));
+        let met = v
+            .pointer(&format!("/tick/issue10/{n}/met"))
+            .and_then(Value::as_bool)
+            .unwrap_or_else(|| panic!("tick.issue10.{n}.met is not a boolean"));
+        assert_eq!(met, p99 < budget, "{n}: the verdict is the measured p99's");
+    }
+    for n in ["obstacles_4", "obstacles_16", "obstacles_32"] {
+        let ticks = count(&v, &format!("meta.tick.constrained.{n}.ticks"));
+        assert!(ticks >= 1.0, "meta.tick.constrained.{n}.ticks = {ticks}");
+        for k in ["active", "relaxed", "guard_near"] {
+            let x = count(&v, &format!("meta.tick.constrained.{n}.{k}"));
+            assert!(x <= ticks, "meta.tick.constrained.{n}.{k} = {x} of {ticks}");
+        }
+    }
     for n in ["obstacles_4", "obstacles_32"] {
         for k in [
             "ours.p50_ns",
@@ -174,7 +204,7 @@ fn quick_bench_reports_every_key() {
         in_order(&v, &format!("ipc.{n}"), &four);
         samples(&v, &format!("meta.ipc.samples.{n}"));
     }
-    for n in ["obstacles_4", "obstacles_16", "obstacles_32", "naive_4"] {
+    for n in ticks {
         in_order(&v, &format!("tick.{n}"), &["p50_ns", "p99_ns"]);
     }
     samples(&v, "meta.tick.ticks");

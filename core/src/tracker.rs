@@ -130,6 +130,12 @@ impl Tracker {
         &self.params
     }
 
+    /// The avoidance method's state (read-only: its QP, pairs, guard), for reports
+    /// and benchmarks.
+    pub fn avoider(&self) -> &Avoider {
+        &self.avoider
+    }
+
     /// Forgets the control law's state (after a hold, or a new goal).
     pub fn reset(&mut self) {
         self.law.reset();

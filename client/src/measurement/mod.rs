@@ -4,7 +4,7 @@
 //!
 //! | section | ours | against | module |
 //! |---|---|---|---|
-//! | `tick` | `Tracker::tick` at 4, 16, 32 obstacles (32 = `MAX_OBSTACLES`, the most a scene may have) | the naive tick (heap `DMatrix`, SVD pseudo-inverse, dense projector) at 4 | [`tick`], [`naive`] |
+//! | `tick` | `Tracker::tick` at 4, 16, 32 obstacles (32 = `MAX_OBSTACLES`, the most a scene may have), the paper's method (`TrackerParams::default()`); and the constrained tick (the default scenario's tracker, obstacles crossing near the base) at 4, 16, 32 against issue 10's budget | the naive tick (heap `DMatrix`, SVD pseudo-inverse, dense projector) at 4 | [`tick`], [`naive`] |
 //! | `qp` | our QP solver on the constrained tick's problems at 4 and 32 obstacles | Clarabel on the same problems | [`qp`] |
 //! | `wake` | the daemon's loop timing at 1 kHz | the bare deadline-sleep loop, same RT settings | [`wake`] |
 //! | `ipc` | iceoryx2 `JointCommand` -> `JointState` round trip | the same bytes over UDS and UDP; iceoryx2 bare ping-pong (floor) | [`ipc`], [`link`], [`peer`] |
@@ -20,7 +20,9 @@
 //! {
 //!   "tick":    { "obstacles_4":  {"p50_ns", "p99_ns"}, "obstacles_16": {..}, "obstacles_32": {..},
 //!                "naive_4": {"p50_ns", "p99_ns"},
-//!                "vs_naive": ours/naive p50 at 4 obstacles, "vs_naive_p99": the same at p99 },
+//!                "vs_naive": ours/naive p50 at 4 obstacles, "vs_naive_p99": the same at p99,
+//!                "constrained_4": {"p50_ns", "p99_ns"}, "constrained_16": {..}, "constrained_32": {..},
+//!                "issue10": {"constrained_4": {"p99_ns", "budget_p99_ns", "met"}, "constrained_32": {..}} },
 //!   "qp":      { "obstacles_4": {"ours": {"p50_ns", "p99_ns"}, "clarabel": {..}, "vs_clarabel",
 //!                "vs_clarabel_p99"}, "obstacles_32": {..} },
 //!   "wake":    { "ours":  {"p50_us", "p99_us", "p999_us", "max_us"}, "floor": {..},
@@ -39,7 +41,9 @@
 //!                "tick_p999_us", "wake_p50_us", "wake_p99_us", "wake_p999_us"}, "with": {..},
 //!                "tick_p99_with_vs_without", "wake_p99_with_vs_without", "recorded_messages",
 //!                "lost", "viewer_messages", "viewer_rate_hz" },
-//!   "meta":    { "quick", "pid", "tick": {"ticks", "vs_naive_basis"},
+//!   "meta":    { "quick", "pid", "tick": {"ticks", "vs_naive_basis", "constrained": {"scenario",
+//!                "obstacles_N": {"crossings", "ticks", "paired", "active", "relaxed", "blocked",
+//!                "guard_near", "guard_alarms"}}},
 //!                "qp": {"obstacles_N": {"problems", "skipped", "disagree", "mean_constraints"}}, "wake": {"rate_hz", "seconds_each",
 //!                "samples": {"ours", "floor"}, "missed": {"ours", "floor"}, "rt"},
 //!                "ipc": {"rate_hz", "seconds_each", "samples": {transport: n}, "lost": {transport: n},
@@ -51,7 +55,8 @@
 //! Every figure outside `meta` is a finite positive number (ratios are `ours / other`:
 //! lower is better), except the `rate` counts `missed`, `missed_pct` and `max_hz`,
 //! which are legitimately 0 (no deadline missed; no rate within 0.1 %), and the
-//! `observers` counts `missed`, `missed_pct` and `lost`. `meta` holds
+//! `observers` counts `missed`, `missed_pct` and `lost`; `tick.issue10.*.met` is a
+//! boolean (the measured p99 under the budget). `meta` holds
 //! counts (which may be 0) and descriptions.
 
 pub mod figure;
@@ -179,7 +184,7 @@ pub struct BenchReport {
 
 /// Runs every section; the ipc peer is `exe` (normally this very binary).
 pub fn run(plan: Plan, exe: &Path, out: Option<&Path>) -> Result<BenchReport> {
-    let tick = tick::run(plan.ticks);
+    let tick = tick::run(plan.ticks).context("tick section")?;
     let qp = qp::run(plan.ticks / 10);
     let planner = planner::run(plan.planner_updates);
     let (scenes, each) = plan.motion_scenes;
@@ -304,6 +309,34 @@ impl BenchReport {
         tick.insert("naive_4".into(), self.tick.naive_4.json_ns());
         tick.insert("vs_naive".into(), json!(r[0].1));
         tick.insert("vs_naive_p99".into(), json!(r[1].1));
+        let mut issue10 = Map::new();
+        let mut cons_meta = Map::new();
+        cons_meta.insert("scenario".into(), json!(crate::scenarios::DEFAULT));
+        for c in &self.tick.constrained {
+            let key = format!("constrained_{}", c.obstacles);
+            tick.insert(key.clone(), c.tick.json_ns());
+            if let (Some(b), Some(met)) = (c.budget_p99_ns(), c.budget_met()) {
+                issue10.insert(
+                    key,
+                    json!({"p99_ns": c.tick.p99, "budget_p99_ns": b, "met": met}),
+                );
+            }
+            let a = &c.activity;
+            cons_meta.insert(
+                format!("obstacles_{}", c.obstacles),
+                json!({
+                    "crossings": c.crossings,
+                    "ticks": a.ticks,
+                    "paired": a.paired,
+                    "active": a.active,
+                    "relaxed": a.relaxed,
+                    "blocked": a.blocked,
+                    "guard_near": a.guard_near,
+                    "guard_alarms": a.guard_alarms,
+                }),
+            );
+        }
+        tick.insert("issue10".into(), Value::Object(issue10));
         let mut ipc = Map::new();
         for t in link::Transport::ALL {
             ipc.insert(t.name().into(), self.ipc_summary(t).json_us4());
@@ -389,7 +422,11 @@ impl BenchReport {
             "meta": {
                 "quick": self.plan.quick,
                 "pid": std::process::id(),
-                "tick": {"ticks": self.tick.naive_4.count, "vs_naive_basis": "p50"},
+                "tick": {
+                    "ticks": self.tick.naive_4.count,
+                    "vs_naive_basis": "p50",
+                    "constrained": cons_meta,
+                },
                 "qp": qp_meta,
                 "wake": {
                     "rate_hz": wake::RATE_HZ,
@@ -442,6 +479,37 @@ impl BenchReport {
         }
         let nv = &self.tick.naive_4;
         let _ = writeln!(s, "naive, 4 obstacles   {:>9.0} {:>9.0}", nv.p50, nv.p99);
+        let _ = writeln!(
+            s,
+            "\nconstrained tick (ns), {}'s tracker,\n{:<34}p50       p99  budget",
+            crate::scenarios::DEFAULT,
+            "obstacles crossing near the base"
+        );
+        for c in &self.tick.constrained {
+            let _ = writeln!(
+                s,
+                "constrained, {:>2} obstacles   {:>9.0} {:>9.0}  {}",
+                c.obstacles,
+                c.tick.p50,
+                c.tick.p99,
+                c.verdict()
+            );
+        }
+        for c in &self.tick.constrained {
+            let a = &c.activity;
+            let pct = |x: usize| 100.0 * x as f64 / a.ticks.max(1) as f64;
+            let _ = writeln!(
+                s,
+                "  {:>2} obstacles, {} crossing near the base; % of ticks: a pair active {:.2}, relaxed {:.2}, blocked {:.2}, the guard carrying a near obstacle {:.2}; {} guard alarms",
+                c.obstacles,
+                c.crossings,
+                pct(a.active),
+                pct(a.relaxed),
+                pct(a.blocked),
+                pct(a.guard_near),
+                a.guard_alarms
+            );
+        }
         let _ = writeln!(
             s,
             "\nQP solve (ns), the constrained tick's problems   p50       p99  problems  constraints"

@@ -165,6 +165,13 @@ impl BaseGuard {
         self.alarms
     }
 
+    /// Obstacles near the base (whose straight-on path over the horizon comes
+    /// within link 1's reach, margins included) at the snapshot of the sweep in
+    /// progress or last finished: the ones the sweep carries.
+    pub fn near_obstacles(&self) -> usize {
+        self.near_len
+    }
+
     /// One tick of the guard: ages the verdict by `s.dt`, starts a sweep from the
     /// tick's state if none is in progress, and sweeps a tick's share of it.
     pub fn advance(&mut self, s: &Step<'_>, p: &ConstrainedParams) {

@@ -119,9 +119,10 @@ const KNOWN_MISSES: [(&str, f64, f64, f64); 9] = [
     ("circle_ccw", 0.0, 0.0, 3.5),
     ("random_1", 0.0, 0.003, 0.0),
     ("random_3", 0.018, 0.0, 0.0),
-    // Turn rate changing sign within the horizon: no model of the set holds it.
-    ("random_4", 0.03, 0.018, 31.0),
-    ("random_each", 0.022, 0.0, 7.0),
+    // Turn rate changing sign within the horizon: no model of the set holds it
+    // (0.9401 against the cubic's 0.9703, 11.5 % inside).
+    ("random_4", 0.022, 0.011, 18.5),
+    ("random_each", 0.0025, 0.0, 0.0),
 ];
 
 fn misses(curve: &str) -> (f64, f64, f64) {

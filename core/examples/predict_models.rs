@@ -5,12 +5,14 @@
 //! `cargo run --release -p pursuit-core --example predict_models -- [RUNS]`
 //!
 //! Rules: `lrt` (the one `multi` uses: likelihood-ratio tests up the nesting
-//! lattice at 1 %), `bt` (rolling backtest: origins at 1/2, 5/8, 3/4, 7/8 of
+//! lattice at 1 % / 3, the sibling passed over kept in the walk), `lrt1` (the
+//! same walk committed to one branch: the rule before the cross-branch step),
+//! `bt` (rolling backtest: origins at 1/2, 5/8, 3/4, 7/8 of
 //! the window, every model refitted on the points before the origin, turn rate
 //! searched again, predicting up to the window's end; least mean squared
 //! error), `aicc` and `bic` (least criterion over the window's fit), `blend`
 //! (the predictions averaged with weights `exp(-(IC - IC_min) / 2)`, `IC = n ln
-//! (RSS / n) + 9 k`), and `oracle` (the best model of each run, in hindsight).
+//! (RSS / n) + 9 k`), `blend10` (the same with `10 k`), and `oracle` (the best model of each run, in hindsight).
 
 use pursuit_core::Point;
 use pursuit_core::predict::family::{Curve, FAMILY};
@@ -153,7 +155,7 @@ fn main() {
         "mean SSI over {runs} runs, {N} observed, {K} predicted, r_s = {R_S} mm; coverage: % of true points inside the radius (isotropic Gaussian promise: 39.3 %)"
     );
     println!(
-        "{:<15} {:>4} | {:>6} | {:>6} {:>6} {:>6} {:>6} {:>6} | {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} | {:>5} {:>5} {:>5} | lrt picks {:?}",
+        "{:<15} {:>4} | {:>6} | {:>6} {:>6} {:>6} {:>6} {:>6} | {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>7} {:>6} | {:>5} {:>5} {:>5} | lrt picks {:?}",
         "curve",
         "sigma",
         "poly",
@@ -163,10 +165,12 @@ fn main() {
         single[3],
         single[4],
         "lrt",
+        "lrt1",
         "bt",
         "aicc",
         "bic",
         "blend",
+        "blend10",
         "oracle",
         "cov",
         "cov_m1",
@@ -177,7 +181,7 @@ fn main() {
         for (ci, (name, fixed)) in curves.iter().enumerate() {
             let mut poly = 0.0;
             let mut one = [0.0; 5];
-            let mut rule = [0.0; 6];
+            let mut rule = [0.0; 8];
             let mut picks = [0usize; 5];
             let mut cov = [0usize; 3];
             let mut total = 0usize;
@@ -238,23 +242,44 @@ fn main() {
                 for (k, m) in picked.into_iter().enumerate().skip(1) {
                     rule[k] += score(m);
                 }
-                let lo = a
-                    .fits
-                    .iter()
-                    .flatten()
-                    .map(|f| ic(f, 9.0))
-                    .fold(f64::INFINITY, f64::min);
-                let weights: Vec<(Model, f64)> = a
-                    .fits
-                    .iter()
-                    .flatten()
-                    .map(|f| (f.model, (-(ic(f, 9.0) - lo) / 2.0).exp()))
+                for (k, penalty) in [(4, 9.0), (6, 10.0)] {
+                    let lo = a
+                        .fits
+                        .iter()
+                        .flatten()
+                        .map(|f| ic(f, penalty))
+                        .fold(f64::INFINITY, f64::min);
+                    let weights: Vec<(Model, f64)> = a
+                        .fits
+                        .iter()
+                        .flatten()
+                        .map(|f| (f.model, (-(ic(f, penalty) - lo) / 2.0).exp()))
+                        .collect();
+                    let wsum: f64 = weights.iter().map(|w| w.1).sum();
+                    let blend: Vec<Point> = (0..K)
+                        .map(|j| weights.iter().map(|&(m, w)| pred(m)[j] * (w / wsum)).sum())
+                        .collect();
+                    rule[k] += ssi(&blend, truth, R_S).mean;
+                }
+                // The walk committed to one branch, on the production fits.
+                let floor = multi::RSS_FLOOR
+                    * zs.iter()
+                        .map(|&v| (v - production.fits[0].map_or(v, |f| f.origin)).norm_sqr())
+                        .sum::<f64>();
+                let one_branch =
+                    multi::select_walk(&production.fits, params.significance, floor, false);
+                let old = Analysis {
+                    chosen: one_branch.model,
+                    parent: one_branch.parent,
+                    weight: one_branch.parent.map_or(1.0, |_| {
+                        multi::step_weight(one_branch.p_value, params.significance)
+                    }),
+                    ..production
+                };
+                let old: Vec<Point> = (1..=K)
+                    .map(|l| old.point(l).unwrap_or(Point::new(1e9, 1e9)))
                     .collect();
-                let wsum: f64 = weights.iter().map(|w| w.1).sum();
-                let blend: Vec<Point> = (0..K)
-                    .map(|j| weights.iter().map(|&(m, w)| pred(m)[j] * (w / wsum)).sum())
-                    .collect();
-                rule[4] += ssi(&blend, truth, R_S).mean;
+                rule[7] += ssi(&old, truth, R_S).mean;
                 rule[5] += Model::ALL.into_iter().map(score).fold(0.0, f64::max);
                 picks[production.chosen.index()] += 1;
                 let chosen = lrt;
@@ -271,7 +296,7 @@ fn main() {
             let n = runs as f64;
             let pct = |k: usize| 100.0 * k as f64 / total as f64;
             println!(
-                "{:<15} {:>4} | {:.4} | {:.4} {:.4} {:.4} {:.4} {:.4} | {:.4} {:.4} {:.4} {:.4} {:.4} {:.4} | {:>5.1} {:>5.1} {:>5.1} | {:?}",
+                "{:<15} {:>4} | {:.4} | {:.4} {:.4} {:.4} {:.4} {:.4} | {:.4} {:.4} {:.4} {:.4} {:.4} {:.4}  {:.4} {:.4} | {:>5.1} {:>5.1} {:>5.1} | {:?}",
                 name,
                 sigma,
                 poly / n,
@@ -281,10 +306,12 @@ fn main() {
                 one[3] / n,
                 one[4] / n,
                 rule[0] / n,
+                rule[7] / n,
                 rule[1] / n,
                 rule[2] / n,
                 rule[3] / n,
                 rule[4] / n,
+                rule[6] / n,
                 rule[5] / n,
                 pct(cov[0]),
                 pct(cov[1]),

@@ -17,7 +17,18 @@
 //! test rejects the current one at [`MultiParams::significance`]; of two richer
 //! siblings that both pass (CT and CA, or CTA and cubic), the richer one only
 //! when it also beats the simpler sibling at that level; the walk goes on from
-//! there. This generalises the `poly` mode's test of its quadratic term, which
+//! there. The sibling passed over stays in the walk for one step: a model
+//! nesting it but not the current one (the cubic, over CA, when the walk went to
+//! CT) is a candidate too, taken when it passes against that sibling and also
+//! beats the current model and the current model's own richer models smaller
+//! than it (CT and CTA) at the same level, the degrees of freedom of those two
+//! tests counted from the richest model nested in both (cubic against CT: 4,
+//! over CV; against CTA: 2, over CA), as the two share no more. Without the step
+//! the walk never reached the cubic once it had gone to CT, on paths where a
+//! turn and an acceleration fit the window about equally (`random_4`: CT on 97 %
+//! of the windows); with the degrees of freedom counted as the difference in
+//! parameters (3 and 1) it took the cubic on an exact circle now and then. This
+//! generalises the `poly` mode's test of its quadratic term, which
 //! is the step CV -> CA at 1 %. A walk makes up to three tests, so the default
 //! level is 1 % / 3: on a path of one of the models the whole walk then
 //! mistakes noise for a richer motion about as often as `poly`'s one test. Why this rule
@@ -159,7 +170,7 @@ impl Method for Multi {
 }
 
 /// Residual sums below this share of the window's `z^H z` count as zero.
-const RSS_FLOOR: f64 = 1e-12;
+pub const RSS_FLOOR: f64 = 1e-12;
 
 /// Tolerance of the turn-rate search, rad per half window.
 const TURN_TOL: f64 = 1e-5;
@@ -172,7 +183,8 @@ pub struct Analysis {
     pub fits: [Option<ModelFit>; 5],
     /// The model chosen ([`select`]).
     pub chosen: Model,
-    /// The model the walk's last step left (`None`: it stayed at the first).
+    /// The model the walk's last step was tested against ([`Choice::parent`];
+    /// `None`: it stayed at the first).
     pub parent: Option<Model>,
     /// Weight of the chosen model against its parent in the prediction, 0 to 1
     /// ([`step_weight`]).
@@ -268,6 +280,19 @@ const TURN_PRETEST: f64 = 0.2;
 /// the fitted models; residuals below `floor` (mm^2) count as zero. Starts from
 /// the simplest fitted model.
 pub fn select(fits: &[Option<ModelFit>; 5], significance: f64, floor: f64) -> Choice {
+    select_walk(fits, significance, floor, true)
+}
+
+/// [`select`], with `cross` false the walk before the cross-branch step: only
+/// the models nesting the one it stands on are candidates, so the sibling it
+/// passed over (CA when it went to CT) leaves the walk with its own richer
+/// models (the cubic). Kept for the comparison in `examples/predict_models.rs`.
+pub fn select_walk(
+    fits: &[Option<ModelFit>; 5],
+    significance: f64,
+    floor: f64,
+    cross: bool,
+) -> Choice {
     let Some(mut current) = Model::ALL.into_iter().find(|m| fits[m.index()].is_some()) else {
         return Choice {
             model: Model::Cv,
@@ -285,20 +310,66 @@ pub fn select(fits: &[Option<ModelFit>; 5], significance: f64, floor: f64) -> Ch
         let lr = (s.sol.rss.max(floor) - b.sol.rss.max(floor)) / s2;
         stats::chi2_sf(lr, df)
     };
+    // Against a model it does not nest: the degrees of freedom counted from the
+    // richest model nested in both.
+    let cross_p = |small: Model, big: Model| -> f64 {
+        let (Some(s), Some(b)) = (&fits[small.index()], &fits[big.index()]) else {
+            return 1.0;
+        };
+        let common = Model::ALL
+            .into_iter()
+            .filter(|&m| (m == small || m.nested_in(small)) && m.nested_in(big))
+            .map(Model::parameters)
+            .max()
+            .unwrap_or(0);
+        let df = big.parameters().saturating_sub(common).max(1);
+        let s2 = b.residual_variance().max(floor);
+        let lr = (s.sol.rss.max(floor) - b.sol.rss.max(floor)) / s2;
+        stats::chi2_sf(lr, df)
+    };
     let (mut parent, mut last_p) = (None, 1.0);
+    // A sibling that passed its test at the last step but was not taken (it did
+    // not beat the simpler one taken): the models nesting it stay candidates.
+    let mut passed: Option<Model> = None;
     loop {
         // The significant next richer models, simplest first ([`Model::ALL`]
-        // order); a richer sibling replaces a simpler one only if it is
-        // significantly better than that one too.
-        let mut step: Option<(Model, f64)> = None;
-        for big in next_richer(current, fits) {
-            let p = p_value(current, big);
-            if p < significance && step.is_none_or(|(s, _)| p_value(s, big) < significance) {
-                step = Some((big, p));
+        // order), each with the model its test was against; a richer sibling
+        // replaces a simpler one only if it is significantly better than that
+        // one too.
+        let mut step: Option<(Model, f64, Model)> = None;
+        let mut also: Option<Model> = None;
+        for big in Model::ALL {
+            let base = if next_richer(current, fits).any(|m| m == big) {
+                current
+            } else {
+                match passed {
+                    Some(q) if cross && next_richer(q, fits).any(|m| m == big) => q,
+                    _ => continue,
+                }
+            };
+            let p = p_value(base, big);
+            // A model nesting the passed-over sibling but not the current one
+            // must also beat the current one and the current one's simpler
+            // richer models (the cubic from CA: CT and CTA), as a sibling would.
+            let beats_branch = base == current
+                || (cross_p(current, big) < significance
+                    && next_richer(current, fits)
+                        .filter(|m| m.parameters() < big.parameters())
+                        .all(|m| cross_p(m, big) < significance));
+            if p >= significance || !beats_branch {
+                continue;
+            }
+            match step {
+                Some((simpler, _, _)) if p_value(simpler, big) >= significance => {
+                    also = also.or(Some(big));
+                }
+                _ => step = Some((big, p, base)),
             }
         }
         match step {
-            Some((big, p)) => (parent, last_p, current) = (Some(current), p, big),
+            Some((big, p, base)) => {
+                (parent, last_p, current, passed) = (Some(base), p, big, also);
+            }
             None => {
                 return Choice {
                     model: current,
@@ -315,7 +386,8 @@ pub fn select(fits: &[Option<ModelFit>; 5], significance: f64, floor: f64) -> Ch
 pub struct Choice {
     /// The model the walk ended at.
     pub model: Model,
-    /// The model its last step left (`None`: no step taken).
+    /// The model its last step was tested against (`None`: no step taken): the
+    /// one it left, or the passed-over sibling of a cross-branch step.
     pub parent: Option<Model>,
     /// The p-value of that step's test (1 with no step).
     pub p_value: f64,

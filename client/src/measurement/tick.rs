@@ -99,7 +99,7 @@ impl TickScene {
         Self::with(spiral(obstacles.min(MAX_OBSTACLES)), Vec::new())
     }
 
-    /// A scene with `obstacles` (0..=[`MAX_OBSTACLES`]) obstacles of which a quarter
+    /// A scene with `obstacles` (0..=[`MAX_OBSTACLES`]) obstacles of which an eighth
     /// (at least one) cross near the base and the rest are on the turning spiral
     /// (the constrained row; see the module doc). Crossing `i` of `k` passes
     /// `110 + 60 (i + 0.5) / k` mm from the base (link 1 is 150 mm long), on the

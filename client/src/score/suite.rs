@@ -375,6 +375,7 @@ impl Suite {
             .iter()
             .map(|e| (e.name().to_string(), self.excluded.of(*e).into()))
             .collect();
+        let (changed, blocked, escaped) = self.interventions();
         let paths: serde_json::Map<String, Value> = self
             .paths()
             .into_iter()
@@ -396,9 +397,9 @@ impl Suite {
                 "p90": quantile(&c, 0.9), "bins": bins, "no_obstacles": self.rows.len() - c.len(),
             },
             "paths": paths,
-            "scenes_with_path_changes": self.interventions().0,
-            "scenes_blocked": self.interventions().1,
-            "scenes_with_guard_escapes": self.interventions().2,
+            "scenes_with_path_changes": changed,
+            "scenes_blocked": blocked,
+            "scenes_with_guard_escapes": escaped,
             "excluded": excluded,
             "gave_up": self.gave_up,
             "elapsed_s": (self.elapsed_s * 1000.0).round() / 1000.0,

@@ -187,11 +187,6 @@ impl Guidance {
         self.escaping_total_s
     }
 
-    /// Whether the guard for link 1 turned joint 1 on the last tick.
-    pub fn is_escaping(&self) -> bool {
-        self.escaping
-    }
-
     /// Times the arm backed out after being blocked.
     pub fn retreats(&self) -> u64 {
         self.retreat.count()

@@ -406,8 +406,8 @@ impl ControlLogic {
         s.guard_escapes.store(g.escapes(), Ordering::Relaxed);
         s.guard_escape_ns
             .store((g.escaping_s() * 1e9) as u64, Ordering::Relaxed);
-        let changes = self.driver.guidance().path_changes();
-        let Some(plan) = self.driver.guidance().plan().copied() else {
+        let changes = g.path_changes();
+        let Some(plan) = g.plan().copied() else {
             return;
         };
         if self.plans_reported > changes {

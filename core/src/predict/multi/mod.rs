@@ -300,32 +300,29 @@ pub fn select_walk(
             p_value: 1.0,
         };
     };
-    // The p-value of `small` against `big` (small: `big` explains more).
-    let p_value = |small: Model, big: Model| -> f64 {
+    // The p-value of `small` against `big` (small: `big` explains more), the
+    // extra parameters of `big` over `common` parameters counted as its degrees
+    // of freedom.
+    let p_over = |small: Model, big: Model, common: usize| -> f64 {
         let (Some(s), Some(b)) = (&fits[small.index()], &fits[big.index()]) else {
             return 1.0;
         };
-        let df = big.parameters().saturating_sub(small.parameters()).max(1);
+        let df = big.parameters().saturating_sub(common).max(1);
         let s2 = b.residual_variance().max(floor);
         let lr = (s.sol.rss.max(floor) - b.sol.rss.max(floor)) / s2;
         stats::chi2_sf(lr, df)
     };
+    let p_value = |small: Model, big: Model| p_over(small, big, small.parameters());
     // Against a model it does not nest: the degrees of freedom counted from the
     // richest model nested in both.
-    let cross_p = |small: Model, big: Model| -> f64 {
-        let (Some(s), Some(b)) = (&fits[small.index()], &fits[big.index()]) else {
-            return 1.0;
-        };
+    let cross_p = |small: Model, big: Model| {
         let common = Model::ALL
             .into_iter()
             .filter(|&m| (m == small || m.nested_in(small)) && m.nested_in(big))
             .map(Model::parameters)
             .max()
             .unwrap_or(0);
-        let df = big.parameters().saturating_sub(common).max(1);
-        let s2 = b.residual_variance().max(floor);
-        let lr = (s.sol.rss.max(floor) - b.sol.rss.max(floor)) / s2;
-        stats::chi2_sf(lr, df)
+        p_over(small, big, common)
     };
     let (mut parent, mut last_p) = (None, 1.0);
     // A sibling that passed its test at the last step but was not taken (it did

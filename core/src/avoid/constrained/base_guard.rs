@@ -7,7 +7,9 @@
 //! `asin(R / |c|)` when the nearest point is inside the link
 //! (`sqrt(|c|^2 - R^2) <= L1`), else `acos((|c|^2 + L1^2 - R^2) / (2 L1 |c|))`
 //! (the link's end). The joint limits, less the method's joint margin, close the
-//! rest. A trap closes when an obstacle crossing near the base sweeps that blocked
+//! rest. An obstacle over the base (`|c| <= R`) blocks no angle in the sweep: no
+//! posture of link 1 avoids it, and it is most often a turning obstacle carried
+//! straight on. A trap closes when an obstacle crossing near the base sweeps that blocked
 //! sector towards a joint limit or another obstacle with link 1 on the wrong side:
 //! README "When the way closed" found them sealed 4 to 9 s before the contact,
 //! which no per-tick damper sees.
@@ -294,7 +296,14 @@ impl BaseGuard {
                 continue;
             }
             if d <= big_r {
-                return [0; WORDS];
+                // Over the base: no angle of link 1 is clear, so no motion of joint
+                // 1 helps, and counting it would empty every way before it. Such an
+                // instant is a straight-on carry of an obstacle that turns (the
+                // suite draws none that truly cross the base): skip it and guard
+                // the instants the link can do something about. Emptying the mask
+                // here sealed suite-1-0095 from 0.8 s, where the recorded run had a
+                // way until 3.8 s.
+                continue;
             }
             let along = (d * d - big_r * big_r).sqrt();
             let half = if along <= self.l1 {
@@ -594,6 +603,32 @@ mod tests {
         assert!(on < -0.5e-3, "with the guard, joint 1 stepped {on} rad");
         // Without it the hold stays (a hair from the other wishes, under 0.1 rad/s).
         assert!(off.abs() < 1e-4, "without it, joint 1 stepped {off} rad");
+    }
+
+    /// An obstacle that, carried straight on, crosses over the base `8 - t` s
+    /// from now, coming up from below (bearing -pi/2) and leaving upwards.
+    fn over_the_base(t: f64) -> Obstacle {
+        Obstacle {
+            centre: Point::new(0.0, -400.0 + 50.0 * t),
+            radius: 20.0,
+            velocity: Point::new(0.0, 50.0),
+        }
+    }
+
+    #[test]
+    fn an_obstacle_carried_over_the_base_does_not_seal_every_way() {
+        let p = ConstrainedParams::default();
+        // Joint 1 at 0 is beside the crossing: clear before it and after it. When
+        // the instants over the base blocked every angle, this was Sealed.
+        assert_eq!(verdict(0.0, &[over_the_base(0.0)], &p), Verdict::Clear);
+        // Where it comes from, the guard still sees it: 100 mm out it blocks
+        // 0.31 rad either side of -pi/2 at the alarm's margin (0.26 at the
+        // escape's), so at -1.28 the alarm is up, and the escape turns joint 1
+        // towards 0, the side it is on.
+        match verdict(-1.28, &[over_the_base(6.0)], &p) {
+            Verdict::Escape { target, .. } => assert!(target > -0.9, "target {target}"),
+            v => panic!("expected an escape, got {v:?}"),
+        }
     }
 
     #[test]

@@ -262,18 +262,16 @@ fn main() {
                     rule[k] += ssi(&blend, truth, R_S).mean;
                 }
                 // The walk committed to one branch, on the production fits.
-                let floor = multi::RSS_FLOOR
-                    * zs.iter()
-                        .map(|&v| (v - production.fits[0].map_or(v, |f| f.origin)).norm_sqr())
-                        .sum::<f64>();
-                let one_branch =
-                    multi::select_walk(&production.fits, params.significance, floor, false);
+                let one_branch = multi::select_walk(
+                    &production.fits,
+                    params.significance,
+                    production.floor,
+                    false,
+                );
                 let old = Analysis {
                     chosen: one_branch.model,
                     parent: one_branch.parent,
-                    weight: one_branch.parent.map_or(1.0, |_| {
-                        multi::step_weight(one_branch.p_value, params.significance)
-                    }),
+                    weight: one_branch.weight(params.significance),
                     ..production
                 };
                 let old: Vec<Point> = (1..=K)

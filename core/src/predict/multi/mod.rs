@@ -170,7 +170,7 @@ impl Method for Multi {
 }
 
 /// Residual sums below this share of the window's `z^H z` count as zero.
-pub const RSS_FLOOR: f64 = 1e-12;
+const RSS_FLOOR: f64 = 1e-12;
 
 /// Tolerance of the turn-rate search, rad per half window.
 const TURN_TOL: f64 = 1e-5;
@@ -193,6 +193,9 @@ pub struct Analysis {
     pub probe: Option<Solution>,
     /// The parent's bias probe.
     pub parent_probe: Option<Solution>,
+    /// Residual sums below this count as zero in the walk's tests, mm^2
+    /// ([`RSS_FLOOR`] of the centred window's `z^H z`).
+    pub floor: f64,
     /// Window length.
     pub points: usize,
 }
@@ -244,11 +247,10 @@ pub fn analyse(xs: &[f64], ys: &[f64], params: &MultiParams, z: &mut [C]) -> Ana
     Analysis {
         chosen: choice.model,
         parent: choice.parent,
-        weight: choice
-            .parent
-            .map_or(1.0, |_| step_weight(choice.p_value, params.significance)),
+        weight: choice.weight(params.significance),
         probe: probe_of(choice.model),
         parent_probe: choice.parent.and_then(probe_of),
+        floor,
         fits,
         points: m,
     }
@@ -388,6 +390,15 @@ pub struct Choice {
     pub parent: Option<Model>,
     /// The p-value of that step's test (1 with no step).
     pub p_value: f64,
+}
+
+impl Choice {
+    /// The prediction's weight on [`Choice::model`] against its parent at level
+    /// `significance` ([`step_weight`]; 1 with no step).
+    pub fn weight(&self, significance: f64) -> f64 {
+        self.parent
+            .map_or(1.0, |_| step_weight(self.p_value, significance))
+    }
 }
 
 /// How much of the last step the prediction takes: 0 at a p-value equal to the
